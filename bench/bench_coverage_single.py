@@ -115,7 +115,8 @@ def main() -> int:
         f"{len(fields)} parcels (>= 0.5 ha, no holes, area >= 97 % of hull), "
         f"median area {statistics.median(f.area_ha for f in fields):.2f} ha, {args.repeats} repeats"
     )
-    for machine in (Machine(3.0, 5.0), Machine(12.0, 6.0)):
+    machines = (Machine(3.0, 5.0), Machine(3.0, 5.0, can_reverse=True), Machine(12.0, 6.0))
+    for machine in machines:
         rows = run(fields, machine, args.repeats)
         refused = rows.pop("refused")
         med = {k: statistics.median(v) for k, v in rows.items()}
@@ -123,7 +124,8 @@ def main() -> int:
         nwb = np.array(rows["nw_b"])
         saving = 1.0 - nw / np.maximum(nwb, 1e-9)
         print(
-            f"\nwidth {machine.width_m:g} m, R {machine.turn_radius_m:g} m"
+            f"\nwidth {machine.width_m:g} m, R {machine.turn_radius_m:g} m, "
+            f"{'may reverse (corners worked square)' if machine.can_reverse else 'forward only'}"
             f" ({sum(c > 1 for c in rows['cells'])} parcels planned as several cells)"
         )
         print(

@@ -103,8 +103,18 @@ def assert_curvature(plan: CoveragePlan, rel_tol: float = 1e-6) -> None:
 
 
 def assert_tracks_once(plan: CoveragePlan) -> None:
-    """Every track (W-area and headland) is worked by exactly one work segment."""
+    """Every track (W-area and headland) is worked once: by one work segment, or a headland
+    pass by pieces in a row joined only by its square-corner manoeuvres."""
     counts = Counter(s.track for s in plan.segments if s.kind is SegmentKind.WORK)
     assert set(counts) == set(range(len(plan.tracks)))
-    assert all(v == 1 for v in counts.values())
+    for track, n in counts.items():
+        if n == 1:
+            continue
+        assert plan.tracks[track].role is TrackRole.HEADLAND
+        at = [i for i, s in enumerate(plan.segments) if s.track == track]
+        between = plan.segments[at[0] : at[-1] + 1]
+        assert all(
+            s.track == track or (s.kind is SegmentKind.TURN and s.label == "square-corner")
+            for s in between
+        )
     assert any(t.role is TrackRole.WORKING for t in plan.tracks)

@@ -17,6 +17,7 @@ import shapely
 import shapely.ops
 from shapely.geometry import LineString, Point, Polygon
 
+from agriplan.coverage.corners import square_corners
 from agriplan.coverage.graph import INFEASIBLE_COST, build_track_graph
 from agriplan.coverage.headlands import HeadlandPass, Headlands
 from agriplan.coverage.layout import CellLayout, TrackFrame
@@ -120,6 +121,7 @@ class RouteBuilder:
 
     def __init__(self, machine: Machine, region: Polygon, memo: RouteMemo | None = None) -> None:
         self.machine = machine
+        self.region = region
         w = machine.width_m
         self.memo = memo if memo is not None else RouteMemo()
         ck = (0.5 * w, float(region.area))
@@ -266,6 +268,28 @@ class RouteBuilder:
         seg = _work_segment(line, track)
         self.segments.append(seg)
         self.pose = seg.end
+        closed = np.allclose(line.coords[0], line.coords[-1]) and line.length > 0
+        self.last_ring = line if closed else None
+
+    def work_pass(self, line: LineString, track: int, square: bool) -> None:
+        """Work a headland pass; with ``square`` (a machine that may reverse) its rounded
+        corners are worked square (:func:`agriplan.coverage.corners.square_corners`)."""
+        fill = None
+        if square and self.machine.can_reverse:
+            fill = square_corners(
+                line, self.machine.width_m, self.machine.turn_radius_m, self.region
+            )
+        if fill is None:
+            self.work(line, track)
+            return
+        for k, piece in enumerate(fill.works):
+            if k:
+                turn = fill.turns[k - 1]
+                goal = _start_pose(piece)
+                self.segments.extend(
+                    _curve_segments(turn, goal, SegmentKind.TURN, turn.label, self.step)
+                )
+            self.work(piece, track)
         closed = np.allclose(line.coords[0], line.coords[-1]) and line.length > 0
         self.last_ring = line if closed else None
 
@@ -459,7 +483,7 @@ def build_route(
                 other_misfits += 1
             idx = len(tracks)
             tracks.append(Track(line, p.index, TrackRole.HEADLAND, p.area))
-            builder.work(line, idx)
+            builder.work_pass(line, idx, options.square_corners)
             prev_area = p.area
 
     graph = (

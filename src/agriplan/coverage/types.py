@@ -211,6 +211,10 @@ class CoverageOptions:
         Return a plan even when the implement sweeps outside the field boundary somewhere (no
         turn fits there). By default such a field raises
         :class:`~agriplan.errors.InfeasiblePlanError` saying what would make it plannable.
+    square_corners : bool
+        A machine that may reverse works the headland corners square (straight into the
+        corner, reverse, round the corner with the tool lifted, reverse down the next side)
+        instead of rounding them with the turning radius; ignored for forward-only machines.
     """
 
     headland_passes: int | None = None
@@ -230,6 +234,7 @@ class CoverageOptions:
     angle_samples: int = 90
     ordering: Strategy | None = None
     allow_outside: bool = False
+    square_corners: bool = True
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "work", parse_enum(WorkKind, self.work, "work kind"))
@@ -293,6 +298,10 @@ class CoverageOptions:
         if not isinstance(self.allow_outside, bool):
             raise InvalidInputError(
                 f"allow_outside must be true or false, got {self.allow_outside!r}"
+            )
+        if not isinstance(self.square_corners, bool):
+            raise InvalidInputError(
+                f"square_corners must be true or false, got {self.square_corners!r}"
             )
         if not 4 <= self.angle_samples <= 3600:
             raise InvalidInputError(
