@@ -55,8 +55,13 @@ def test_turn_estimates_match_the_built_turns() -> None:
         built = candidates(Pose(0, 0, 0), Pose(0, d, math.pi), 5.0, False)[0]
         assert length[0] == pytest.approx(built.length_m, rel=1e-9)
     rev = M.with_(can_reverse=True)
-    length, man, _ = turn_estimate(np.array([3.0]), np.array([0.0]), rev)
-    assert man[0] == 3 and length[0] == pytest.approx(math.pi * 5 + 7 + 10.0)
+    for d in (1.5, 3.0, 6.0, 9.0):
+        length, man, reach = turn_estimate(np.array([d]), np.array([0.0]), rev)
+        built = candidates(Pose(0, 0, 0), Pose(0, d, math.pi), 5.0, True)[0]
+        assert man[0] == 3 and length[0] == pytest.approx(built.length_m, rel=1e-9)
+        # never longer than the bulb a forward-only machine would drive
+        assert length[0] <= turn_estimate(np.array([d]), np.array([0.0]), M)[0][0] + 1e-9
+        assert reach[0] == pytest.approx(max(0.0, built.sample(0.01)[:, 0].max()), abs=0.05)
 
 
 def test_graph_edge_types_and_skips() -> None:

@@ -10,14 +10,16 @@ driven left to right (``o = 0``, heading 0 in the track frame) or right to left 
   (those edges join the ordered blocks, see :mod:`agriplan.coverage.cell_plan`);
 * p1 works a track (its cost does not depend on the order).
 
-Default costs come from closed-form turn lengths (U, bulb or fishtail, see
-:mod:`agriplan.coverage.turns`) in the objective's units; ``CoverageOptions.edge_costs``
-replaces the cost of every edge of a type. A turn that cannot fit inside the cell carries
-:data:`INFEASIBLE_COST` on top.
+Default costs come from turn lengths in the objective's units: U and bulb turns in closed
+form; for a machine that may reverse, the turn the route will drive between tracks closer
+than 2R (the cheapest candidate of :mod:`agriplan.coverage.turns`, tabulated by spacing).
+``CoverageOptions.edge_costs`` replaces the cost of every edge of a type. A turn that cannot
+fit inside the cell carries :data:`INFEASIBLE_COST` on top.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -27,7 +29,6 @@ import numpy.typing as npt
 import shapely
 from shapely.geometry import LineString, Polygon
 
-from agriplan.coverage.turns import GEAR_CHANGE_COST_M
 from agriplan.coverage.types import Objective
 from agriplan.machine import Machine
 
@@ -108,9 +109,12 @@ def turn_estimate(
         return d + lead, np.ones_like(d), np.zeros_like(d)
     u_len = math.pi * r + (d - 2 * r) + lead
     if machine.can_reverse:
-        small_len = math.pi * r + (2 * r - d) + lead + 2 * GEAR_CHANGE_COST_M
+        # the manoeuvre the route will drive (the cheapest Reeds-Shepp or fishtail turn)
+        keys, inverse = np.unique(np.round(d * 1000.0).astype(np.int64), return_inverse=True)
+        table = np.array([_reversing_turn(int(k), float(r))[:2] for k in keys]).reshape(-1, 2)
+        small_len = table[inverse.reshape(d.shape), 0] + lead
         small_man = np.full_like(d, 3.0)
-        small_reach = np.full_like(d, r)
+        small_reach = table[inverse.reshape(d.shape), 1]
     else:
         big = d + 2 * r
         h = np.sqrt(np.maximum(4 * r * r - 0.25 * big * big, 0.0))
@@ -123,6 +127,20 @@ def turn_estimate(
     man = np.where(wide, 1.0, small_man)
     reach = np.where(wide, r, small_reach)
     return length, man, reach
+
+
+@functools.lru_cache(maxsize=4096)
+def _reversing_turn(spacing_mm: int, radius_m: float) -> tuple[float, float]:
+    """Length and reach (m) of the turn a reversing machine drives between opposite tracks
+    ``spacing_mm`` millimetres apart: the cheapest candidate of
+    :func:`agriplan.coverage.turns.candidates` (length plus gear changes)."""
+    from agriplan.coverage.turns import candidates
+    from agriplan.coverage.types import Pose
+
+    d = spacing_mm / 1000.0
+    best = candidates(Pose(0.0, 0.0, 0.0), Pose(0.0, d, math.pi), radius_m, True)[0]
+    pts = best.sample(0.05 * radius_m)
+    return best.length_m, max(float(pts[:, 0].max()), 0.0)
 
 
 def _ray_depth(
