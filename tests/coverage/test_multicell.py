@@ -81,11 +81,20 @@ def test_a_field_with_a_large_obstacle_is_planned_cell_by_cell_and_safely():
 
 @pytest.mark.xfail(
     strict=True,
-    reason="single-cell plans leave the rounded corners of their headland rings unworked "
-    "(plan_cell), so a rectangle with an obstacle stays just under the 99 % target",
+    reason="a forward-only machine leaves the rounded corners of the cells' headland rings "
+    "unworked, so a rectangle with an obstacle stays just under the 99 % target",
 )
 def test_coverage_target_of_99_percent_on_a_field_with_an_obstacle():
     assert _rectangle_with_obstacle()[1].metrics.coverage_ratio >= 0.99
+
+
+def test_a_reversing_machine_reaches_99_percent_around_an_obstacle():
+    field = _rectangle_with_obstacle()[0]
+    machine = MACHINE.with_(can_reverse=True)
+    plan = plan_multicell(field, machine)
+    assert plan.metrics.coverage_ratio >= 0.99
+    assert any(s.label == "square-corner" for s in plan.segments)
+    assert_safe(plan, field, machine)
 
 
 def test_ee_field_130_with_three_obstacles_plans_without_crossing_them():
