@@ -139,3 +139,21 @@ def test_cover_angle_on_a_lon_lat_field_is_a_direction_on_the_ground(field_file,
     )
     assert res.exit_code == 0, res.output
     assert json.loads(res.stdout)["angle_deg"] == pytest.approx(30.0, abs=1e-6)
+
+
+def test_cover_reverse_works_corners_square_unless_told_to_round_them(field_file) -> None:
+    def metrics(*extra: str) -> dict:
+        args = ["cover", str(field_file), "--width", "3", "--turn-radius", "5", "--json"]
+        res = runner.invoke(app, [*args, *extra])
+        assert res.exit_code == 0, res.output
+        return json.loads(res.stdout)
+
+    forward, square, rounded = (
+        metrics(),
+        metrics("--reverse"),
+        metrics("--reverse", "--round-corners"),
+    )
+    # a rectangle's four corners, rounded: (1 - pi/4)(R + w/2)^2 = 9.1 m2 each at least
+    assert forward["coverage_ratio"] < 0.998 and rounded["coverage_ratio"] < 0.998
+    assert square["coverage_ratio"] > 0.9995
+    assert square["outside_area_m2"] < 0.05

@@ -123,6 +123,15 @@ def cover(
             "the boundary (its area in m² is reported); default: refuse such a field.",
         ),
     ] = False,
+    reverse: _common.ReverseOpt = None,
+    round_corners: Annotated[
+        bool,
+        typer.Option(
+            "--round-corners",
+            help="Round the headland corners with the turning radius even when the machine "
+            "may reverse (default: a reversing machine works them square).",
+        ),
+    ] = False,
     machine_file: MachineFileOpt = None,
     index: IndexOpt = None,
     id_: IdOpt = None,
@@ -139,6 +148,8 @@ def cover(
         -o plan.geojson --plot plan.png
 
         agriplan cover field.geojson --width 12 --turn-radius 6 --work plough --edge 2 --json
+
+        agriplan cover field.geojson --width 3 --turn-radius 5 --reverse --plot plan.png
     """
     from shapely.geometry import Point
 
@@ -147,7 +158,7 @@ def cover(
     from agriplan.errors import InvalidInputError
 
     field = _common.load_field(field_file, index=index, id=id_, where=where)
-    machine = _common.machine_from_options(width, turn_radius, machine_file)
+    machine = _common.machine_from_options(width, turn_radius, machine_file, can_reverse=reverse)
 
     def to_plan(text: str, what: str) -> tuple[float, float]:
         x, y = _common.parse_xy(text, what)
@@ -186,6 +197,7 @@ def cover(
         entry=to_plan(entry, "--entry") if entry else None,
         exit=to_plan(exit_, "--exit") if exit_ else None,
         allow_outside=allow_outside,
+        square_corners=not round_corners,
     )
     plan = plan_coverage(field, machine, options)
     if output is not None:
