@@ -110,7 +110,8 @@ def _to_world(
 
 
 def _estimate(lay: CellLayout, machine: Machine, options: CoverageOptions) -> float:
-    """Cheap cost of a layout in the objective's units (for the direction search)."""
+    """Cheap cost of a layout in the objective's units (for the direction search); in metres,
+    the overlap counts as :attr:`CoverageOptions.overlap_weight` metres per metre worked twice."""
     lines = list(lay.tracks.lines)
     r, w = machine.turn_radius_m, machine.width_m
     n_pass = len(lay.headlands.passes)
@@ -128,9 +129,11 @@ def _estimate(lay: CellLayout, machine: Machine, options: CoverageOptions) -> fl
     if options.objective is Objective.MANOEUVRES:
         return w_cost + len(lines) + n_pass + n_areas
     nonworking = w_cost + (n_pass + n_areas) * turn_guess
+    # working over ground already worked (overlap), as metres driven
+    redundant = options.overlap_weight * max(0.0, work - lay.cell.area / w)
     if options.objective is Objective.LENGTH:
-        return nonworking + work
-    return nonworking
+        return nonworking + work + redundant
+    return nonworking + redundant
 
 
 _FREE_ANGLE_GAIN = 0.95

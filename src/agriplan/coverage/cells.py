@@ -527,16 +527,31 @@ def _absorb_small(
     return cells, angles
 
 
-def _estimate_cost(cells: tuple[Polygon, ...], width_m: float, turn_radius_m: float) -> float:
-    """Metres of path a decomposition implies: work length plus turns plus per-cell overhead."""
+def _estimate_cost(
+    cells: tuple[Polygon, ...],
+    width_m: float,
+    turn_radius_m: float,
+    angles: tuple[float | None, ...] | None = None,
+) -> float:
+    """Metres of path a decomposition implies: work length plus turns plus per-cell overhead.
+
+    A cell with a direction of its own (``angles``) is crossed by tracks along it; one without
+    by tracks along its minimum rotated rectangle.
+    """
     total = 0.0
     turn = math.pi * max(turn_radius_m, width_m / 2.0) + width_m
-    for c in cells:
-        rect = c.minimum_rotated_rectangle
-        xy = np.asarray(rect.exterior.coords)
-        sides = np.hypot(*np.diff(xy[:3], axis=0).T)
-        short = float(min(sides)) if len(sides) else 0.0
-        n_tracks = max(1.0, math.ceil(short / width_m))
+    for k, c in enumerate(cells):
+        angle = angles[k] if angles is not None else None
+        if angle is None:
+            rect = c.minimum_rotated_rectangle
+            xy = np.asarray(rect.exterior.coords)
+            sides = np.hypot(*np.diff(xy[:3], axis=0).T)
+            across = float(min(sides)) if len(sides) else 0.0
+        else:
+            xy = np.asarray(c.exterior.coords)[:, :2]
+            lateral = xy @ np.array([-math.sin(angle), math.cos(angle)])
+            across = float(lateral.max() - lateral.min())
+        n_tracks = max(1.0, math.ceil(across / width_m))
         total += c.area / width_m + n_tracks * turn + c.length
     return total
 
@@ -723,5 +738,5 @@ def _finish(
             a = _one_piece_angle(cell, candidate_angles(cell), DEFAULT_SIMPLIFY_M)
         out_angles.append(a)
     merged_angles = tuple(out_angles)
-    cost = _estimate_cost(final, width_m, turn_radius_m)
+    cost = _estimate_cost(final, width_m, turn_radius_m, merged_angles)
     return Decomposition(final, tuple(merged_angles), _cuts_between(final), method, cost)

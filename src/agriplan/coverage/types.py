@@ -211,6 +211,10 @@ class CoverageOptions:
         Return a plan even when the implement sweeps outside the field boundary somewhere (no
         turn fits there). By default such a field raises
         :class:`~agriplan.errors.InfeasiblePlanError` saying what would make it plannable.
+    overlap_weight : float
+        In the direction search under the ``length`` and ``nonworking`` objectives, what one
+        metre of working over ground already worked (overlap) costs, in metres of driving
+        (0 ignores overlap; the default 2 counts the driving and the seed or chemical).
     square_corners : bool
         A machine that may reverse works the headland corners square (straight into the
         corner, reverse, round the corner with the tool lifted, reverse down the next side)
@@ -234,6 +238,7 @@ class CoverageOptions:
     angle_samples: int = 90
     ordering: Strategy | None = None
     allow_outside: bool = False
+    overlap_weight: float = 2.0
     square_corners: bool = True
 
     def __post_init__(self) -> None:
@@ -298,6 +303,14 @@ class CoverageOptions:
         if not isinstance(self.allow_outside, bool):
             raise InvalidInputError(
                 f"allow_outside must be true or false, got {self.allow_outside!r}"
+            )
+        if (
+            isinstance(self.overlap_weight, bool)
+            or not isinstance(self.overlap_weight, int | float)
+            or not 0.0 <= self.overlap_weight <= 100.0
+        ):
+            raise InvalidInputError(
+                f"overlap_weight must be a number between 0 and 100, got {self.overlap_weight!r}"
             )
         if not isinstance(self.square_corners, bool):
             raise InvalidInputError(
