@@ -19,7 +19,7 @@ evenly over the parcel areas, each group in proportion to its size, at least thr
 run under about three minutes; ``--all`` plans every parcel.
 
 Run: ``.venv/bin/python bench/bench_coverage_cells.py [--all | --sample N] [--limit N]
-[--repeats K] [--workers W] [--planner coverage|multicell]``.
+[--repeats K] [--workers W] [--planner coverage|multicell] [--reverse]``.
 Skips (exit 0) when ``../shared/data`` is absent.
 """
 
@@ -83,8 +83,8 @@ def _stratified(parcels: list, n: int) -> list:
     return sorted(out, key=lambda p: (p[0], p[1]))
 
 
-def _plan_one(args: tuple[str, int, str, object, object, int, str]) -> dict[str, object]:
-    name, idx, group, poly, crs, repeats, planner = args
+def _plan_one(args: tuple[str, int, str, object, object, int, str, bool]) -> dict[str, object]:
+    name, idx, group, poly, crs, repeats, planner, reverse = args
     from shapely.geometry import Polygon
 
     from agriplan.coverage.multicell import plan_multicell
@@ -99,7 +99,7 @@ def _plan_one(args: tuple[str, int, str, object, object, int, str]) -> dict[str,
         crs=crs,
         name=f"{name}:{idx}",
     )
-    machine = Machine(width_m=WIDTH_M, turn_radius_m=RADIUS_M)
+    machine = Machine(width_m=WIDTH_M, turn_radius_m=RADIUS_M, can_reverse=reverse)
     rec: dict[str, object] = {"name": f"{name}:{idx}", "group": group, "ha": field.area_ha}
     times = []
     try:
@@ -149,6 +149,11 @@ def main() -> int:
         default="coverage",
         help="plan_coverage (single-cell fields to plan_cell) or plan_multicell for every parcel",
     )
+    parser.add_argument(
+        "--reverse",
+        action="store_true",
+        help="a machine that may reverse (headland corners worked square); default forward only",
+    )
     args = parser.parse_args()
     if not LPIS.is_dir():
         print(f"skipped: {LPIS} is absent (the shared data is not beside this clone)")
@@ -162,10 +167,10 @@ def main() -> int:
     print(
         f"{len(parcels)} of {total} parcels >= {MIN_AREA_M2 / 1e4:g} ha, width {WIDTH_M:g} m, "
         f"R {RADIUS_M:g} m, {args.workers} workers, {args.repeats} timed run(s) each, "
-        f"planner {args.planner}"
+        f"planner {args.planner}, {'may reverse' if args.reverse else 'forward only'}"
     )
     t0 = time.perf_counter()
-    jobs = [(*p, max(1, args.repeats), args.planner) for p in parcels]
+    jobs = [(*p, max(1, args.repeats), args.planner, args.reverse) for p in parcels]
     with ProcessPoolExecutor(max_workers=max(1, args.workers)) as pool:
         records = list(pool.map(_plan_one, jobs))
     wall = time.perf_counter() - t0

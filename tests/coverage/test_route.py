@@ -62,3 +62,35 @@ def test_fits_agrees_with_a_dense_sampling_of_the_curve() -> None:
 
 def _line(pts: np.ndarray) -> LineString:
     return LineString(pts[:, :2])
+
+
+def test_a_boxed_in_pose_has_no_manoeuvre_that_fits() -> None:
+    # the via search skips poses no path can leave (or reach): check that against every
+    # candidate manoeuvre to many goals
+    from agriplan.coverage.turns import candidates
+
+    region = box(0, 0, 60, 40)
+    rng = np.random.default_rng(11)
+    for reverse in (False, True):
+        machine = Machine(width_m=3.0, turn_radius_m=5.0, can_reverse=reverse)
+        builder = RouteBuilder(machine, region)
+        assert not builder._boxed_in(Pose(30.0, 20.0, 0.3), 1.0)
+        boxed = 0
+        for _ in range(80):
+            # near a side, facing anywhere
+            pose = Pose(
+                float(rng.uniform(1.5, 4.0)),
+                float(rng.uniform(5, 35)),
+                float(rng.uniform(0, 2 * math.pi)),
+            )
+            if not builder._boxed_in(pose, 1.0):
+                continue
+            boxed += 1
+            for _ in range(15):
+                goal = Pose(
+                    float(rng.uniform(10, 50)),
+                    float(rng.uniform(10, 30)),
+                    float(rng.uniform(0, 2 * math.pi)),
+                )
+                assert not any(builder.fits(c) for c in candidates(pose, goal, 5.0, reverse))
+        assert boxed > 0 if not reverse else boxed == 0  # a reversing machine backs out

@@ -226,7 +226,7 @@ class RouteBuilder:
         from agriplan.coverage.turns import candidates
 
         pts = self._via_points()
-        if len(pts) == 0:
+        if len(pts) == 0 or self._boxed_in(start, 1.0) or self._boxed_in(goal, -1.0):
             return None
         detour = np.hypot(pts[:, 0] - start.x, pts[:, 1] - start.y) + np.hypot(
             pts[:, 0] - goal.x, pts[:, 1] - goal.y
@@ -263,6 +263,23 @@ class RouteBuilder:
             if best is not None:
                 break
         return None if best is None else (best[1], best[2])
+
+    def _boxed_in(self, pose: Pose, direction: float) -> bool:
+        """Whether no path can leave ``pose`` (``direction`` 1) or arrive at it (-1): every
+        path starts (ends) with a left arc, a straight or a right arc, forward or, for a
+        machine that may reverse, backward; none of these first (last) metres stays clear."""
+        r = self.machine.turn_radius_m
+        if r <= 0:
+            return False  # it turns on the spot
+        step = max(0.5, min(2.0, 0.5 * r))
+        gears = (1.0, -1.0) if self.machine.can_reverse else (1.0,)
+        for gear in gears:
+            for steer in (-1, 0, 1):
+                length = direction * gear * step
+                curve = Curve(pose, r, ((steer, length),), "probe")
+                if self.fits(curve):
+                    return False
+        return True
 
     def work(self, line: LineString, track: int) -> None:
         seg = _work_segment(line, track)
