@@ -75,3 +75,22 @@ def test_graph_edge_types_and_skips() -> None:
     assert g.cost[0, 5] in (1.0, 1.0 + INFEASIBLE_COST)  # the override
     assert g.feasible[0, 9]  # four tracks apart = 12 m >= 2R: a U-turn fits
     assert not g.feasible[0, 3]  # a bulb into the neighbour does not fit 9 m of headland
+
+
+def test_rings_turned_into_the_track_frame_match_rings_built_there() -> None:
+    from shapely.geometry.polygon import orient
+
+    from agriplan.coverage.direction import Direction
+    from agriplan.coverage.layout import make_layout
+    from agriplan.coverage.types import CoverageOptions
+
+    cell = Polygon([(0, 0), (130, -10), (150, 70), (20, 90)])
+    for angle in (0.0, 0.4, 1.9):
+        lay = make_layout(cell, cell, M, CoverageOptions(), Direction(angle), 3, True)
+        direct = make_headlands(orient(lay.frame.to_local(cell), 1.0), M, 3, all_around=True)
+        assert len(lay.headlands.passes) == len(direct.passes) == 3
+        # equal up to where the chords of the rounded corners fall (sagitta of R = 5 m arcs
+        # in 32 chords per circle: 2.4 cm)
+        for a, b in zip(lay.headlands.passes, direct.passes, strict=True):
+            assert a.line.hausdorff_distance(b.line) < 0.025
+        assert lay.headlands.w_area.symmetric_difference(direct.w_area).area < 0.01

@@ -6,16 +6,18 @@ Work happens in the *track frame* (origin at the cell's centroid, tracks along +
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, replace
 
+import shapely
 from shapely import affinity
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 from shapely.geometry.polygon import orient
 
 from agriplan.coverage.direction import Direction
-from agriplan.coverage.headlands import Headlands, make_headlands
+from agriplan.coverage.headlands import HeadlandPass, Headlands, make_headlands
 from agriplan.coverage.tracks import TrackLayout, crosses_in_one_piece, layout_tracks
 from agriplan.coverage.types import CoverageOptions, Pose
 from agriplan.machine import Machine
@@ -71,7 +73,12 @@ def make_layout(
     local_region = frame.to_local(region)
     if all_around is None:
         all_around = bool(options.headland_all_around)
-    heads = make_headlands(local, machine, passes, all_around=all_around)
+    if all_around:
+        # rings all around do not depend on the direction: made once, turned into the frame
+        centred = orient(affinity.translate(cell, -c.x, -c.y), 1.0)
+        heads = _rotated(_ring_headlands(centred.wkb, machine, passes), -direction.angle_rad)
+    else:
+        heads = make_headlands(local, machine, passes, all_around=False)
     anchor = None
     if direction.anchor is not None:
         anchor = frame.point_to_local(*direction.anchor)[1]
@@ -79,3 +86,24 @@ def make_layout(
     if tracks.single_piece and not crosses_in_one_piece(local, machine.width_m):
         tracks = replace(tracks, single_piece=False)
     return CellLayout(frame, local, local_region, heads, tracks)
+
+
+@functools.lru_cache(maxsize=32)
+def _ring_headlands(cell_wkb: bytes, machine: Machine, passes: int) -> Headlands:
+    """Headland rings all around a cell given as WKB (centred on its centroid)."""
+    cell = shapely.from_wkb(cell_wkb)
+    return make_headlands(cell, machine, passes, all_around=True)
+
+
+def _rotated(heads: Headlands, angle: float) -> Headlands:
+    """``heads`` turned by ``angle`` radians about the origin."""
+
+    def turn(g: BaseGeometry) -> BaseGeometry:
+        return affinity.rotate(g, angle, origin=(0.0, 0.0), use_radians=True)
+
+    return replace(
+        heads,
+        t_areas=tuple(turn(t) for t in heads.t_areas),
+        passes=tuple(HeadlandPass(turn(p.line), p.area, p.index, p.closed) for p in heads.passes),
+        w_area=turn(heads.w_area),
+    )
