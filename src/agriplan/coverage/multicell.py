@@ -451,15 +451,16 @@ def _fixed_angle(field: Field, options: CoverageOptions) -> float | None:
 
 def _cell_options(options: CoverageOptions, angle: float | None) -> CoverageOptions:
     """Options for one cell: no field-level entry/exit; a field edge becomes its angle."""
-    changes: dict[str, object] = {
-        "entry": None,
-        "exit": None,
-        "ordering_time_limit_s": min(options.ordering_time_limit_s, CELL_ORDERING_TIME_LIMIT_S),
-        "angle_samples": min(options.angle_samples, CELL_ANGLE_SAMPLES),
-    }
-    if angle is not None and options.ab_line is None:
-        changes.update(angle_rad=angle, edge=None)
-    return replace(options, **changes)
+    to_angle = angle is not None and options.ab_line is None
+    return replace(
+        options,
+        entry=None,
+        exit=None,
+        ordering_time_limit_s=min(options.ordering_time_limit_s, CELL_ORDERING_TIME_LIMIT_S),
+        angle_samples=min(options.angle_samples, CELL_ANGLE_SAMPLES),
+        angle_rad=angle if to_angle else options.angle_rad,
+        edge=None if to_angle else options.edge,
+    )
 
 
 def _covered(plans: Sequence[CellPlan], cell: Polygon, width_m: float) -> float:
@@ -569,7 +570,9 @@ def _halves(cell: Polygon, angle: float) -> tuple[float, float, float, float]:
     return (minx - 1, miny - 1, (minx + maxx) / 2, maxy + 1)
 
 
-def _entry_cost(area: object, tg: TransitGraph, points: np.ndarray) -> np.ndarray:
+def _entry_cost(
+    area: tuple[float, float] | Polygon | None, tg: TransitGraph, points: np.ndarray
+) -> np.ndarray:
     """Cost from an I-area/O-area (point or polygon) to each point, metres."""
     from agriplan.coverage.transit import transit_lengths
 
@@ -579,10 +582,12 @@ def _entry_cost(area: object, tg: TransitGraph, points: np.ndarray) -> np.ndarra
         inside = shapely.contains_xy(area, points[:, 0], points[:, 1])
         d = shapely.distance(area, shapely.points(points))
         return np.where(inside, 0.0, d)
-    return transit_lengths(tg, [tuple(area)], [tuple(p) for p in points])[0]
+    return transit_lengths(tg, [area], [tuple(p) for p in points])[0]
 
 
-def _area_point(area: object, toward: Pose, tg: TransitGraph) -> Pose | None:
+def _area_point(
+    area: tuple[float, float] | Polygon | None, toward: Pose, tg: TransitGraph
+) -> Pose | None:
     if area is None:
         return None
     if isinstance(area, Polygon):
@@ -799,8 +804,8 @@ def _worked_area(segments: Sequence[Segment], workable: BaseGeometry, width_m: f
 
 
 def _prefer_curved(
-    curved: Sequence[Segment],
-    straight: Sequence[Segment],
+    curved: tuple[Segment, ...] | list[Segment],
+    straight: tuple[Segment, ...] | list[Segment],
     workable: BaseGeometry,
     machine: Machine,
     options: CoverageOptions,
@@ -821,7 +826,10 @@ def _prefer_curved(
 
 
 def _judged_cost(
-    segments: Sequence[Segment], workable: BaseGeometry, machine: Machine, options: CoverageOptions
+    segments: tuple[Segment, ...] | list[Segment],
+    workable: BaseGeometry,
+    machine: Machine,
+    options: CoverageOptions,
 ) -> float:
     """A route's cost in the objective's terms, plus the driving its unworked area would need.
 

@@ -38,6 +38,9 @@ DEFAULT_MARGIN_M = 0.15
 simplification, so a transit stays clear of the boundary by at least half the width."""
 _QUAD_SEGS = 4
 
+_Node = int | tuple[str, int]
+"""A graph node: a corner index, or ("s", k) / ("t", k) for source or target k."""
+
 
 @dataclass(frozen=True)
 class TransitGraph:
@@ -154,7 +157,7 @@ def _snap_inside(tg: TransitGraph, xy: np.ndarray) -> np.ndarray:
 
 def _paths_from(
     tg: TransitGraph, sources: np.ndarray, targets: np.ndarray
-) -> tuple[np.ndarray, list[dict[int, list[object]]]]:
+) -> tuple[np.ndarray, list[dict[int, list[_Node]]]]:
     g = tg.graph.copy()
     src_keys = [("s", k) for k in range(len(sources))]
     dst_keys = [("t", k) for k in range(len(targets))]
@@ -164,19 +167,21 @@ def _paths_from(
         _attach(tg, g, key, xy)
     # direct source -> target visibility
     if len(sources) and len(targets):
-        si, ti = np.meshgrid(np.arange(len(sources)), np.arange(len(targets)), indexing="ij")
-        si, ti = si.ravel(), ti.ravel()
+        si_grid, ti_grid = np.meshgrid(
+            np.arange(len(sources)), np.arange(len(targets)), indexing="ij"
+        )
+        si, ti = si_grid.ravel(), ti_grid.ravel()
         ok = _visible(tg.free, sources[si], targets[ti])
         d = np.hypot(*(sources[si] - targets[ti]).T)
         for a, b, w in zip(si[ok].tolist(), ti[ok].tolist(), d[ok].tolist(), strict=True):
             g.add_edge(src_keys[a], dst_keys[b], weight=w)
     lengths = np.full((len(sources), len(targets)), np.inf)
-    paths: list[dict[int, list[object]]] = []
+    paths: list[dict[int, list[_Node]]] = []
     for a, key in enumerate(src_keys):
         # a path may pass through another query point: it lies in the free region and sees
         # both its neighbours, so the path stays drivable
         dist, path = nx.single_source_dijkstra(g, key, weight="weight")
-        row: dict[int, list[object]] = {}
+        row: dict[int, list[_Node]] = {}
         for b, tkey in enumerate(dst_keys):
             if tkey in dist:
                 lengths[a, b] = dist[tkey]
@@ -185,7 +190,7 @@ def _paths_from(
     return lengths, paths
 
 
-def _coords_of(tg: TransitGraph, path: list[object], s: np.ndarray, t: np.ndarray) -> np.ndarray:
+def _coords_of(tg: TransitGraph, path: list[_Node], s: np.ndarray, t: np.ndarray) -> np.ndarray:
     pts = []
     for node in path:
         if isinstance(node, tuple):
