@@ -279,7 +279,7 @@ def candidate_angles(
     shape = polygon.simplify(simplify_m)
     if not isinstance(shape, Polygon) or shape.is_empty:
         shape = polygon
-    edges = []
+    edges: list[tuple[float, float]] = []
     for ring in [shape.exterior, *shape.interiors]:
         xy = np.asarray(ring.coords)
         d = np.diff(xy, axis=0)
@@ -391,7 +391,9 @@ def split_concave(
             "split_concave takes a polygon without holes: sweep the obstacles out first "
             "(boustrophedon_cells)"
         )
-    todo, done, cuts = [polygon], [], []
+    todo: list[Polygon] = [polygon]
+    done: list[Polygon] = []
+    cuts: list[LineString] = []
     while todo:
         piece = todo.pop()
         if (
