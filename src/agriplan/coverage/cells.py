@@ -426,22 +426,26 @@ def _one_piece_angle(polygon: Polygon, angles: list[float], tolerance_m: float) 
     return None
 
 
+def _shared_border(cell: Polygon, others: list[Polygon]) -> dict[int, float]:
+    """Length of border ``cell`` shares with each touching polygon of ``others``, {index: m}."""
+    if not others:
+        return {}
+    grown = shapely.buffer(cell, 1e-6, join_style="bevel")
+    arr = np.array(others, dtype=object)
+    (hits,) = np.nonzero(shapely.intersects(grown, arr))
+    if len(hits) == 0:
+        return {}
+    shared = shapely.length(shapely.intersection(grown, shapely.boundary(arr[hits])))
+    return {int(j): float(v) for j, v in zip(hits, shared, strict=True) if v > 1e-3}
+
+
 def _adjacency(cells: list[Polygon]) -> dict[tuple[int, int], float]:
     """Length of border shared by each pair of touching cells, {(i, j): metres} with i < j."""
-    if len(cells) < 2:
-        return {}
-    arr = np.array(cells, dtype=object)
-    grown = shapely.buffer(arr, 1e-6, join_style="bevel")
-    tree = shapely.STRtree(arr)
-    left, right = tree.query(grown, predicate="intersects")
-    mask = left < right
-    left, right = left[mask], right[mask]
-    if len(left) == 0:
-        return {}
-    shared = shapely.length(shapely.intersection(grown[left], shapely.boundary(arr[right])))
-    return {
-        (int(i), int(j)): float(s) for i, j, s in zip(left, right, shared, strict=True) if s > 1e-3
-    }
+    out: dict[tuple[int, int], float] = {}
+    for i in range(len(cells) - 1):
+        for j, v in _shared_border(cells[i], cells[i + 1 :]).items():
+            out[(i, i + 1 + j)] = v
+    return out
 
 
 def merge_cells(
@@ -460,17 +464,16 @@ def merge_cells(
     cells, angles
         The merged cells and, per cell, a direction that crosses it in one piece (None: convex).
     """
-    cur = list(cells)
-    ang: list[float | None] = list(angles) if angles is not None else [None] * len(cur)
+    # cells by stable identity, so the shared borders are measured once and updated per merge
+    cur: dict[int, Polygon] = dict(enumerate(cells))
+    ang: dict[int, float | None] = dict(enumerate(angles or [None] * len(cells)))
+    adj = _adjacency(list(cells))
     rejected: set[tuple[int, int]] = set()
-    ids = list(range(len(cur)))  # stable identities, so rejections survive merges elsewhere
     while len(cur) > 1:
-        adj = _adjacency(cur)
-        pairs = sorted(((s, i, j) for (i, j), s in adj.items()), reverse=True)
+        pairs = sorted(((s, i, j) for (i, j), s in adj.items()), key=lambda t: (-t[0], t[1], t[2]))
         merged = False
         for _, i, j in pairs:
-            key = (ids[i], ids[j])
-            if key in rejected:
+            if (i, j) in rejected:
                 continue
             union = shapely.union_all([cur[i], cur[j]])
             parts = polygons_of(union, min_area_m2=1e-9)
@@ -480,16 +483,21 @@ def merge_cells(
                 tries = [x for x in (ang[i], ang[j]) if x is not None] + candidate_angles(union)
                 a = _one_piece_angle(union, tries, tolerance_m)
             if a is None:
-                rejected.add(key)
+                rejected.add((i, j))
                 continue
             convex = union.area >= 0.995 * union.convex_hull.area
-            cur[i], ang[i], ids[i] = union, (None if convex else a), max(ids) + 1
-            del cur[j], ang[j], ids[j]
+            new = max(cur) + 1
+            del cur[i], cur[j], ang[i], ang[j]
+            adj = {k: v for k, v in adj.items() if i not in k and j not in k}
+            ids = list(cur)
+            for k, v in _shared_border(union, [cur[m] for m in ids]).items():
+                adj[(ids[k], new)] = v
+            cur[new], ang[new] = union, (None if convex else a)
             merged = True
             break
         if not merged:
             break
-    return tuple(cur), tuple(ang)
+    return tuple(cur.values()), tuple(ang.values())
 
 
 def _absorb_small(
@@ -506,10 +514,9 @@ def _absorb_small(
         if not small:
             break
         k = min(small, key=lambda m: cells[m].area)
-        adj = _adjacency(cells)
-        nbrs = sorted(
-            ((s, j if i == k else i) for (i, j), s in adj.items() if k in (i, j)), reverse=True
-        )
+        others = [m for m in range(len(cells)) if m != k]
+        shared = _shared_border(cells[k], [cells[m] for m in others])
+        nbrs = sorted(((v, others[j]) for j, v in shared.items()), reverse=True)
         done = False
         for _, best in nbrs:
             parts = polygons_of(shapely.union_all([cells[k], cells[best]]), min_area_m2=1e-9)
