@@ -107,6 +107,8 @@ class RouteMemo:
         self.clear: dict[tuple[float, float], Polygon] = {}
         self.connect: dict[tuple[float, ...], tuple[Curve, bool]] = {}
         self.via: dict[tuple[float, ...], tuple[Curve, Curve] | None] = {}
+        self.least: dict[tuple[float, ...], Curve] = {}
+        self.along: dict[tuple[float, ...], tuple[float, Curve] | None] = {}
 
 
 def _key(a: Pose, b: Pose) -> tuple[float, ...]:
@@ -190,7 +192,9 @@ class RouteBuilder:
                 self.pose = goal
                 return True
         if not ok:
-            curve = self._least_outside(p, goal)
+            if key not in self.memo.least:
+                self.memo.least[key] = self._least_outside(p, goal)
+            curve = self.memo.least[key]
         label = curve.label + (f"/{tag}" if tag else "")
         self.segments.extend(_curve_segments(curve, goal, kind, label, self.step))
         self.pose = goal
@@ -316,6 +320,27 @@ class RouteBuilder:
         ring = self.last_ring
         if ring is None:
             return False
+        x0, y0 = ring.coords[0][:2]
+        key = (round(ring.length, 7), round(x0, 7), round(y0, 7), *_key(goal, goal)[:3])
+        if key not in self.memo.along:
+            self.memo.along[key] = self._search_along(ring, goal)
+        found = self.memo.along[key]
+        if found is None:
+            return False
+        dist, curve = found
+        piece = shapely.ops.substring(ring, 0.0, dist)
+        h0, h1 = _line_headings(piece)
+        label = "along-headland" + (f"/{tag}" if tag else "")
+        self.segments.append(Segment(SegmentKind.TRANSIT, piece, h0, h1, False, False, None, label))
+        self.segments.extend(
+            _curve_segments(curve, goal, kind, curve.label + (f"/{tag}" if tag else ""), self.step)
+        )
+        self.pose = goal
+        self.last_ring = None
+        return True
+
+    def _search_along(self, ring: LineString, goal: Pose) -> tuple[float, Curve] | None:
+        """How far along ``ring`` to drive before a manoeuvre to ``goal`` fits, and that one."""
         m = self.machine
         total = ring.length
         for dist in np.linspace(0.05 * total, 0.95 * total, 19):
@@ -324,24 +349,10 @@ class RouteBuilder:
                 continue
             _, h1 = _line_headings(piece)
             x, y = piece.coords[-1][:2]
-            mid = Pose(x, y, h1)
-            curve, ok = connect(mid, goal, m.turn_radius_m, m.can_reverse, self.fits)
-            if not ok:
-                continue
-            h0, _ = _line_headings(piece)
-            label = "along-headland" + (f"/{tag}" if tag else "")
-            self.segments.append(
-                Segment(SegmentKind.TRANSIT, piece, h0, h1, False, False, None, label)
-            )
-            self.segments.extend(
-                _curve_segments(
-                    curve, goal, kind, curve.label + (f"/{tag}" if tag else ""), self.step
-                )
-            )
-            self.pose = goal
-            self.last_ring = None
-            return True
-        return False
+            curve, ok = connect(Pose(x, y, h1), goal, m.turn_radius_m, m.can_reverse, self.fits)
+            if ok:
+                return float(dist), curve
+        return None
 
 
 def _reversed(line: LineString) -> LineString:
