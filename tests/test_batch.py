@@ -118,3 +118,14 @@ def test_cli_bad_min_area_is_one_line(register_file):
     assert result.exit_code == 1
     assert "lower --min-area" in result.output
     assert "Traceback" not in result.output
+
+
+def test_cli_reverse_plans_a_reversing_machine(register_file):
+    forward = json.loads(_batch_cover(register_file, "--json").stdout)
+    result = _batch_cover(register_file, "--reverse", "--json")
+    assert result.exit_code == 0, result.output
+    reverse = json.loads(result.stdout)
+    # rectangles: a machine that may reverse works the headland corners square
+    for f, r in zip(forward, reverse, strict=True):
+        assert r["coverage_ratio"] > f["coverage_ratio"]
+        assert r["coverage_ratio"] > 0.999

@@ -28,6 +28,7 @@ def cover_all(
     width: WidthOpt = None,
     turn_radius: TurnRadiusOpt = None,
     machine_file: MachineFileOpt = None,
+    reverse: _common.ReverseOpt = None,
     where: WhereOpt = None,
     min_area: Annotated[
         float,
@@ -71,7 +72,7 @@ def cover_all(
 
     if min_area < 0:
         raise InvalidInputError(f"--min-area must be 0 or more hectares, got {min_area}")
-    machine = _common.machine_from_options(width, turn_radius, machine_file)
+    machine = _common.machine_from_options(width, turn_radius, machine_file, can_reverse=reverse)
     fields = _common.load_fields(field_file, crs=crs, repair=repair)
     chosen = select_fields(fields, where=_common.parse_where(where) or None, label=str(field_file))
     chosen = [(i, f) for i, f in chosen if f.area_ha >= min_area]
