@@ -27,11 +27,11 @@ from .checks import (
 W, R = 3.0, 5.0
 
 
-def _ring(cell: Polygon, k: int) -> LineString:
-    """Pass k of ``cell`` as the headland builder makes it: offset, corners rounded to R."""
+def _ring(cell: Polygon, k: int, r: float = R) -> LineString:
+    """Pass k of ``cell`` as the headland builder makes it: offset, corners rounded to r."""
     offset = (k + 0.5) * W
-    core = cell.buffer(-(offset + R), join_style="mitre", mitre_limit=10.0)
-    return LineString(core.buffer(R, quad_segs=8).exterior.coords)
+    core = cell.buffer(-(offset + r), join_style="mitre", mitre_limit=10.0)
+    return LineString(core.buffer(r, quad_segs=8).exterior.coords)
 
 
 def _convex(seed: int) -> Polygon:
@@ -45,11 +45,12 @@ def _sweep(piece: LineString) -> Polygon:
 
 
 @settings(max_examples=25, deadline=None)
-@given(st.integers(0, 10_000), st.integers(0, 2))
-def test_squared_pass_stays_inside_joins_and_covers_more(seed: int, k: int) -> None:
+@given(st.integers(0, 10_000), st.integers(0, 2), st.sampled_from([R, 1.0]))
+def test_squared_pass_stays_inside_joins_and_covers_more(seed: int, k: int, r: float) -> None:
+    # r = 1 m < w/2: the rounded corner ends before the next strip could start
     cell = _convex(seed)
-    line = _ring(cell, k)
-    fill = square_corners(line, W, R, cell)
+    line = _ring(cell, k, r)
+    fill = square_corners(line, W, r, cell)
     if fill is None:  # no corner sharp enough to square
         return
     assert len(fill.works) == len(fill.turns) + 1
@@ -64,7 +65,7 @@ def test_squared_pass_stays_inside_joins_and_covers_more(seed: int, k: int) -> N
         # every piece of the manoeuvre sweeps inside the field
         pose = turn.start
         for _, prims in turn.pieces():
-            pts = sample_primitives(pose, prims, R, 0.05)
+            pts = sample_primitives(pose, prims, r, 0.05)
             pose = Pose(*map(float, pts[-1]))
             assert cell.buffer(1e-3).covers(_sweep(LineString(pts[:, :2])))
     worked = shapely.union_all([_sweep(p) for p in fill.works])

@@ -122,10 +122,18 @@ def square_corners(
         e = half * (1.0 - abs(math.cos(delta))) / math.sin(abs(delta))
         a = corner + e * u
         b = corner + e * v
+        if q <= e and np.hypot(*(xy[i1 + 1] - t2)) <= e - q:
+            continue  # the next side is too short to start working on beyond the corner
         into = LineString([t1, a]).buffer(half, cap_style="flat")
-        if not allowed.covers(into):
+        out_of = LineString([b, t2] if q > e else [b, xy[i1 + 1]]).buffer(half, cap_style="flat")
+        if not (allowed.covers(into) and allowed.covers(out_of)):
             continue
-        if q > e and not allowed.covers(LineString([b, t2]).buffer(half, cap_style="flat")):
+        # square only where that works more ground than the rounded corner, measured with the
+        # straights either side (on a shallow corner the wedge inside the turn is lost)
+        before = LineString([xy[i0 - 1], t1, a]).buffer(half, cap_style="flat")
+        after = LineString([b, t2, xy[i1 + 1]] if q > e else [b, xy[i1 + 1]])
+        rounded = LineString(xy[i0 - 1 : i1 + 2]).buffer(half, cap_style="flat")
+        if before.union(after.buffer(half, cap_style="flat")).area <= rounded.area:
             continue
         works.append(_clean([*head, *xy[rest_from : i0 + 1], a]))
         steer = 1 if delta > 0 else -1
