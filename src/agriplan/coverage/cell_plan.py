@@ -332,8 +332,8 @@ def plan_cell(
                 segs, trs, order, costs, misfits, others, unfit = build_route(
                     lay, machine, opts, entry, exit, penalties, memo
                 )
-                if not misfits:
-                    break
+                if not misfits or penalties.issuperset(misfits):
+                    break  # fitted, or the order already avoids what it can: no new repair
                 penalties.update(misfits)
             bad = len(misfits) + others
             worst = max(worst, bad) if forced == options.ordering else worst
