@@ -54,6 +54,7 @@ from agriplan.coverage.types import (
     Pose,
     Segment,
     SegmentKind,
+    Strategy,
 )
 from agriplan.errors import (
     AgriplanError,
@@ -91,6 +92,9 @@ CELL_ORDERING_TIME_LIMIT_S = 0.02
 """Upper bound of the OR-Tools track-ordering time per cell plan, seconds."""
 CELL_ANGLE_SAMPLES = 24
 """Upper bound of the direction scan of a cell re-planned in its own direction (a fall-back)."""
+SHUTTLE_GAIN = 0.01
+"""A shuttle plan (in and back out along every track) replaces a cell's plan with turns only
+when it covers this share of the cell more (it drives every track twice)."""
 GOOD_CELL_COVERAGE = 0.97
 """A cell plan covering less than this share of its cell is tried again another way."""
 MAX_UNREACHABLE_SHARE = 0.05
@@ -535,7 +539,21 @@ def _plan_cell_robust(
         got = _covered([cp], cell, w)
         if got > best[0]:
             best = (got, [cp])
-        if got >= GOOD_CELL_COVERAGE * cell.area:
+        if got >= GOOD_CELL_COVERAGE * cell.area and not (
+            machine.can_reverse and _leaves(cp, region, w)
+        ):
+            return best[1]
+    if machine.can_reverse:
+        # a strip too narrow to turn in: in and back out along every track; preferred too
+        # where the plan with turns has manoeuvres that leave the field
+        misfit = any(_leaves(p, region, w) for p in best[1])
+        for cp in _shuttles(cell, machine, region, fixed):
+            got = _covered([cp], cell, w)
+            margin = (-1.0 if misfit else 1.0) * SHUTTLE_GAIN * cell.area
+            if got > best[0] + margin:
+                best = (got, [cp])
+                misfit = False
+        if best[0] >= GOOD_CELL_COVERAGE * cell.area:
             return best[1]
     if depth >= 2 or cell.area < 4 * (machine.turn_radius_m + w) ** 2:
         return best[1]
@@ -563,6 +581,25 @@ def _plan_cell_robust(
     if out and _covered(out, cell, w) > best[0]:
         return out
     return best[1]
+
+
+def _leaves(cp: CellPlan, region: Polygon, width_m: float) -> bool:
+    """Whether a manoeuvre of ``cp`` sweeps outside ``region`` (it did not fit)."""
+    moves = [s for s in cp.segments if s.kind is not SegmentKind.WORK]
+    return bool(moves) and _violates(moves, region, 0.5 * width_m)
+
+
+def _shuttles(
+    cell: Polygon, machine: Machine, region: Polygon, fixed: float | None
+) -> list[CellPlan]:
+    """Shuttle plans of ``cell`` from either end (those whose moves fit)."""
+    from agriplan.coverage.shuttle import plan_shuttle_cell
+
+    plans = (
+        plan_shuttle_cell(cell, machine, region, angle_rad=fixed, from_far_end=far)
+        for far in (False, True)
+    )
+    return [cp for cp in plans if cp is not None]
 
 
 def _halves(cell: Polygon, angle: float) -> tuple[float, float, float, float]:
@@ -1021,6 +1058,15 @@ def _second_way(
 ) -> CellPlan | None:
     """The cell planned again, entered where its first plan ends (a mirror-image way)."""
     from agriplan.coverage.cell_plan import plan_cell
+
+    if cp.strategy is Strategy.SHUTTLE:
+        from agriplan.coverage.shuttle import plan_shuttle_cell
+
+        # the shuttles from the other end of the strip
+        from_low_end = math.cos(cp.start.heading - cp.angle_rad) > 0
+        return plan_shuttle_cell(
+            cp.cell, machine, region, angle_rad=cp.angle_rad, from_far_end=from_low_end
+        )
 
     opts = _cell_options(options, cp.angle_rad if fixed is None else fixed)
     if opts.headland_passes is None:

@@ -107,6 +107,8 @@ class Strategy(enum.StrEnum):
     ORTOOLS = "ortools"
     GEOMETRIC = "geometric"
     BOUSTROPHEDON = "boustrophedon"
+    SHUTTLE = "shuttle"
+    """A strip too narrow to turn in, worked in and back out (:mod:`agriplan.coverage.shuttle`)."""
 
 
 class TrackRole(enum.StrEnum):
@@ -300,6 +302,11 @@ class CoverageOptions:
             )
         if self.ordering is not None:
             object.__setattr__(self, "ordering", parse_enum(Strategy, self.ordering, "ordering"))
+            if self.ordering is Strategy.SHUTTLE:
+                raise InvalidInputError(
+                    "ordering 'shuttle' is not a track order (the planner uses it by itself for "
+                    "strips too narrow to turn in): use exact, ortools, geometric or boustrophedon"
+                )
         if not isinstance(self.allow_outside, bool):
             raise InvalidInputError(
                 f"allow_outside must be true or false, got {self.allow_outside!r}"
