@@ -10,8 +10,9 @@ with obstacles or shapes the tracks do not cross in one piece:
    the decomposition chose (short ordering time limits); then, while the time budget
    (``effort_s``) lasts, the cells covered below 97 % (most unworked area first) are tried in
    plan_cell's own direction and cut further at their concave vertices; cells too small for
-   headlands are planned without them; manoeuvres of a cell plan that would leave the workable
-   area are replaced by safe transits;
+   headlands are planned without them; for a machine that may reverse, a strip too narrow to
+   turn in is worked in shuttles (:mod:`agriplan.coverage.shuttle`); manoeuvres of a cell plan
+   that would leave the workable area are replaced by safe transits;
 4. each cell is worked one of up to two ways (its own best, and entered where that one ends);
    the order of the cells and the way of each are chosen together
    (:func:`agriplan.coverage.cell_order.order_cells`), with transits along the shortest drivable
