@@ -129,6 +129,7 @@ def _plan_one(args: tuple[str, int, str, object, object, int, str, bool]) -> dic
         outside=m.outside_area_m2,
         obstacle=getattr(m, "obstacle_path_m", 0.0),
         cells=getattr(m, "n_cells", len(plan.cells)),
+        sharp=getattr(m, "sharp_corners", 0),
         time=statistics.median(times),
     )
     return rec
@@ -202,6 +203,11 @@ def main() -> int:
             f"{max([float(r['obstacle']) for r in ok], default=0):>17.3f}"  # type: ignore[arg-type]
         )
     ok = [r for r in records if r["status"] in ("ok", "unsafe")]
+    sharp = [int(r["sharp"]) for r in ok if int(r["sharp"])]  # type: ignore[call-overload]
+    print(
+        f"\nparcels whose transits keep sharp corners (no arc of radius R fits there): "
+        f"{len(sharp)} of {len(ok)}, at most {max(sharp, default=0)} corners"
+    )
     below = [r for r in ok if float(r["coverage"]) < 0.99]  # type: ignore[arg-type]
     print(f"\nparcels below 99 % coverage: {len(below)} of {len(ok)} planned; the ten lowest:")
     for r in sorted(below, key=lambda r: float(r["coverage"]))[:10]:  # type: ignore[arg-type]
