@@ -55,3 +55,44 @@ def test_the_planner_shuttles_a_dead_end_arm_for_a_reversing_machine() -> None:
 def test_shuttle_is_not_a_track_order_a_user_can_force() -> None:
     with pytest.raises(InvalidInputError, match="shuttle"):
         CoverageOptions(ordering="shuttle")
+
+
+@pytest.mark.parametrize(
+    ("lane_m", "reverse", "sharp_left"), [(5, False, 1), (5, True, 0), (8, False, 0)]
+)
+def test_sharp_transit_corners_become_manoeuvres_where_one_fits(
+    lane_m: float, reverse: bool, sharp_left: int
+) -> None:
+    import itertools
+    import math
+
+    import shapely
+    from shapely.geometry import LineString
+
+    from agriplan.coverage.multicell import _count_sharp, _smooth_corners
+
+    # an L-shaped lane: the path of a 3 m implement keeps 1.5 m from its sides; the arc of
+    # R = 5 m tangent to both legs of the polyline does not fit in its corner
+    lane = box(0, 0, 60, lane_m).union(box(60 - lane_m, 0, 60, 60))
+    free = lane.buffer(-1.5, join_style="mitre")
+    shapely.prepare(free)
+
+    def fits(curve) -> bool:
+        pts = curve.sample(0.1)
+        return bool(shapely.contains_xy(free, pts[:, 0], pts[:, 1]).all())
+
+    mid = lane_m / 2
+    line = LineString([(2, mid), (60 - mid, mid), (60 - mid, 58)])
+    assert _count_sharp(line) == 1
+    segs, left = _smooth_corners(line, 5.0, reverse, fits, 0.1)
+    assert left == sharp_left
+    if sharp_left:
+        return  # a forward-only machine cannot turn in a 5 m lane: the corner stays, counted
+    assert any(s.reverse for s in segs) == reverse  # 5 m: a manoeuvre with reversing
+    for a, b in itertools.pairwise(segs):
+        assert math.dist(a.geometry.coords[-1], b.geometry.coords[0]) < 1e-6
+        assert abs(math.remainder(a.end_heading - b.start_heading, math.tau)) < 1e-6
+    assert all(max_curvature(s) <= (1 + 1e-6) / 5.0 for s in segs)
+    assert all(free.buffer(1e-6).covers(s.geometry) for s in segs)
+    assert math.dist(segs[0].geometry.coords[0], (2, mid)) < 1e-9
+    assert math.dist(segs[-1].geometry.coords[-1], (60 - mid, 58)) < 1e-9

@@ -32,7 +32,7 @@ from __future__ import annotations
 import itertools
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -333,14 +333,77 @@ def _transit(tg: TransitGraph, a: Pose, b: Pose, machine: Machine, step: float) 
         sharp += int(not tail and abs(math.remainder(b.heading - h1, 2 * math.pi)) > 1e-3)
     segs = list(head)
     if line.length > 1e-9:
-        g0, g1 = _headings(line)
-        segs.append(Segment(SegmentKind.TRANSIT, line, g0, g1, False, False, None, "transit"))
+        if r > 0 and _count_sharp(line):
+            middle, left = _smooth_corners(line, r, machine.can_reverse, fits, step)
+            sharp -= _count_sharp(line) - left
+            segs.extend(middle)
+        else:
+            g0, g1 = _headings(line)
+            segs.append(Segment(SegmentKind.TRANSIT, line, g0, g1, False, False, None, "transit"))
     segs.extend(tail)
     segs = [s for s in segs if s.geometry.length > 1e-9]
     if not segs:
         return _Transit([], 0)
     segs = _chain(segs, a, b)
     return _Transit(segs, sharp)
+
+
+def _smooth_corners(
+    line: LineString, r: float, can_reverse: bool, fits: Callable[[object], bool], step: float
+) -> tuple[list[Segment], int]:
+    """A transit polyline whose sharp corners (where the arc tangent to both legs does not fit)
+    are driven as a manoeuvre between the legs (Dubins, or Reeds-Shepp with reversing) where
+    one fits inside; returns its segments and the number of corners left sharp."""
+    from agriplan.coverage.turns import connect
+
+    xy = np.asarray(line.coords)[:, :2]
+    keep = np.ones(len(xy), dtype=bool)
+    keep[1:] = np.hypot(*np.diff(xy, axis=0).T) > 1e-9
+    xy = xy[keep]
+    out: list[Segment] = []
+    piece: list[np.ndarray] = [xy[0]]
+    left = 0
+
+    def flush() -> None:
+        if len(piece) >= 2:
+            ln = LineString(piece)
+            if ln.length > 1e-9:
+                g0, g1 = _headings(ln)
+                out.append(Segment(SegmentKind.TRANSIT, ln, g0, g1, False, False, None, "transit"))
+
+    for k in range(1, len(xy) - 1):
+        v = xy[k]
+        d_in, d_out = v - piece[-1], xy[k + 1] - v
+        l_in, l_out = float(np.hypot(*d_in)), float(np.hypot(*d_out))
+        h_in, h_out = math.atan2(d_in[1], d_in[0]), math.atan2(d_out[1], d_out[0])
+        if abs(math.remainder(h_out - h_in, 2 * math.pi)) <= math.radians(15):
+            piece.append(v)
+            continue
+        done = False
+        for reach in (2.0 * r, r, 0.5 * r):
+            s_in, s_out = min(reach, l_in), min(reach, 0.5 * l_out)
+            p_in = v - s_in * d_in / l_in
+            p_out = v + s_out * d_out / l_out
+            curve, ok = connect(
+                Pose(float(p_in[0]), float(p_in[1]), h_in),
+                Pose(float(p_out[0]), float(p_out[1]), h_out),
+                r,
+                can_reverse,
+                fits,
+            )
+            if ok:
+                piece.append(p_in)
+                flush()
+                out.extend(_curve_segments(curve, SegmentKind.TRANSIT, step))
+                piece = [p_out]
+                done = True
+                break
+        if not done:
+            piece.append(v)
+            left += 1
+    piece.append(xy[-1])
+    flush()
+    return out, left
 
 
 def _start_at(seg: Segment, pose: Pose) -> Segment:
