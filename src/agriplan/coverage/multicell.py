@@ -301,109 +301,71 @@ def _transit(tg: TransitGraph, a: Pose, b: Pose, machine: Machine, step: float) 
                 segs[0] = _start_at(segs[0], a)
                 return _Transit(segs, 0)
     line = shortest_transit(tg, (a.x, a.y), (b.x, b.y), turn_radius_m=r)
-    h0, h1 = _headings(line)
-    sharp = _count_sharp(line)
-    head: list[Segment] = []
-    tail: list[Segment] = []
     if r > 0 and line.length > 1e-6:
-        # join the headings at both ends with a Dubins piece where one fits
-        for frac in (0.5, 0.33, 0.2):
-            d = min(frac * line.length, 4 * r)
-            p = line.interpolate(d)
-            q = line.interpolate(min(d + 0.1, line.length))
-            hd = math.atan2(q.y - p.y, q.x - p.x)
-            curve, ok = connect(a, Pose(p.x, p.y, hd), r, machine.can_reverse, fits)
-            if ok:
-                head = _curve_segments(curve, SegmentKind.TRANSIT, step)
-                line = ops.substring(line, d, line.length)
-                break
-        for frac in (0.5, 0.33, 0.2):
-            if line.length < 1e-6:
-                break
-            d = min(frac * line.length, 4 * r)
-            p = line.interpolate(line.length - d)
-            q = line.interpolate(max(line.length - d - 0.1, 0.0))
-            hd = math.atan2(p.y - q.y, p.x - q.x)
-            curve, ok = connect(Pose(p.x, p.y, hd), b, r, machine.can_reverse, fits)
-            if ok:
-                tail = _curve_segments(curve, SegmentKind.TRANSIT, step)
-                line = ops.substring(line, 0.0, line.length - d)
-                break
-        sharp += int(not head and abs(math.remainder(h0 - a.heading, 2 * math.pi)) > 1e-3)
-        sharp += int(not tail and abs(math.remainder(b.heading - h1, 2 * math.pi)) > 1e-3)
-    segs = list(head)
-    if line.length > 1e-9:
-        if r > 0 and _count_sharp(line):
-            middle, left = _smooth_corners(line, r, machine.can_reverse, fits, step)
-            sharp -= _count_sharp(line) - left
-            segs.extend(middle)
-        else:
-            g0, g1 = _headings(line)
-            segs.append(Segment(SegmentKind.TRANSIT, line, g0, g1, False, False, None, "transit"))
-    segs.extend(tail)
+        segs, sharp = _drive_along(line, a, b, r, machine.can_reverse, fits, step)
+    else:
+        g0, g1 = _headings(line)
+        segs = [Segment(SegmentKind.TRANSIT, line, g0, g1, False, False, None, "transit")]
+        sharp = _count_sharp(line)
     segs = [s for s in segs if s.geometry.length > 1e-9]
     if not segs:
         return _Transit([], 0)
-    segs = _chain(segs, a, b)
-    return _Transit(segs, sharp)
+    return _Transit(_chain(segs, a, b), sharp)
 
 
-def _smooth_corners(
-    line: LineString, r: float, can_reverse: bool, fits: Callable[[object], bool], step: float
+def _drive_along(
+    line: LineString,
+    a: Pose,
+    b: Pose,
+    r: float,
+    can_reverse: bool,
+    fits: Callable[[object], bool],
+    step: float,
 ) -> tuple[list[Segment], int]:
-    """A transit polyline whose sharp corners (where the arc tangent to both legs does not fit)
-    are driven as a manoeuvre between the legs (Dubins, or Reeds-Shepp with reversing) where
-    one fits inside; returns its segments and the number of corners left sharp."""
+    """Follow the transit polyline from pose ``a`` to pose ``b`` with manoeuvres that fit.
+
+    Poses are taken along the line every R/2 or so (tangent headings); from each pose the
+    farthest one a manoeuvre (Dubins, or Reeds-Shepp with reversing) reaches inside the free
+    region is driven to. Where none fits the line itself is followed to the next pose: that
+    corner stays sharp and is counted. Returns the segments and the number of sharp corners.
+    """
     from agriplan.coverage.turns import connect
 
-    xy = np.asarray(line.coords)[:, :2]
-    keep = np.ones(len(xy), dtype=bool)
-    keep[1:] = np.hypot(*np.diff(xy, axis=0).T) > 1e-9
-    xy = xy[keep]
-    out: list[Segment] = []
-    piece: list[np.ndarray] = [xy[0]]
-    left = 0
-
-    def flush() -> None:
-        if len(piece) >= 2:
-            ln = LineString(piece)
-            if ln.length > 1e-9:
-                g0, g1 = _headings(ln)
-                out.append(Segment(SegmentKind.TRANSIT, ln, g0, g1, False, False, None, "transit"))
-
-    for k in range(1, len(xy) - 1):
-        v = xy[k]
-        d_in, d_out = v - piece[-1], xy[k + 1] - v
-        l_in, l_out = float(np.hypot(*d_in)), float(np.hypot(*d_out))
-        h_in, h_out = math.atan2(d_in[1], d_in[0]), math.atan2(d_out[1], d_out[0])
-        if abs(math.remainder(h_out - h_in, 2 * math.pi)) <= math.radians(15):
-            piece.append(v)
-            continue
-        done = False
-        for reach in (2.0 * r, r, 0.5 * r):
-            s_in, s_out = min(reach, l_in), min(reach, 0.5 * l_out)
-            p_in = v - s_in * d_in / l_in
-            p_out = v + s_out * d_out / l_out
-            curve, ok = connect(
-                Pose(float(p_in[0]), float(p_in[1]), h_in),
-                Pose(float(p_out[0]), float(p_out[1]), h_out),
-                r,
-                can_reverse,
-                fits,
-            )
+    spacing = max(0.5, 0.5 * r)
+    n = max(1, math.ceil(line.length / spacing))
+    poses = [a]
+    for k in range(1, n):
+        d = line.length * k / n
+        p = line.interpolate(d)
+        q = line.interpolate(min(d + 0.05, line.length))
+        o = line.interpolate(max(d - 0.05, 0.0))
+        poses.append(Pose(p.x, p.y, math.atan2(q.y - o.y, q.x - o.x)))
+    poses.append(b)
+    dist = [0.0] + [line.length * k / n for k in range(1, n)] + [line.length]
+    segs: list[Segment] = []
+    sharp = 0
+    i = 0
+    last = len(poses) - 1
+    while i < last:
+        tries = sorted({last, *(i + 2**k for k in range(12) if i + 2**k < last)}, reverse=True)
+        for j in tries:
+            curve, ok = connect(poses[i], poses[j], r, can_reverse, fits)
             if ok:
-                piece.append(p_in)
-                flush()
-                out.extend(_curve_segments(curve, SegmentKind.TRANSIT, step))
-                piece = [p_out]
-                done = True
+                segs.extend(_curve_segments(curve, SegmentKind.TRANSIT, step))
+                i = j
                 break
-        if not done:
-            piece.append(v)
-            left += 1
-    piece.append(xy[-1])
-    flush()
-    return out, left
+        else:
+            piece = ops.substring(line, dist[i], dist[i + 1])
+            g0, g1 = _headings(piece)
+            sharp += int(abs(math.remainder(g0 - poses[i].heading, 2 * math.pi)) > 1e-3)
+            sharp += _count_sharp(piece)
+            segs.append(Segment(SegmentKind.TRANSIT, piece, g0, g1, False, False, None, "transit"))
+            i += 1
+            if i == last:
+                sharp += int(abs(math.remainder(b.heading - g1, 2 * math.pi)) > 1e-3)
+            else:
+                poses[i] = Pose(poses[i].x, poses[i].y, g1)
+    return segs, sharp
 
 
 def _start_at(seg: Segment, pose: Pose) -> Segment:
