@@ -94,3 +94,32 @@ def test_a_boxed_in_pose_has_no_manoeuvre_that_fits() -> None:
                 )
                 assert not any(builder.fits(c) for c in candidates(pose, goal, 5.0, reverse))
         assert boxed > 0 if not reverse else boxed == 0  # a reversing machine backs out
+
+
+def test_small_posts_ahead_do_not_make_a_pose_boxed_in_when_a_bend_gets_past() -> None:
+    # two posts just ahead, one each side: an S-bend between them must keep the via search on
+    from shapely.geometry import Point
+
+    machine = Machine(width_m=3.0, turn_radius_m=4.0)
+    start = Pose(0.0, 0.0, 0.0)
+    paths = [
+        Curve(start, 4.0, ((st, float(s1)), (-st, float(s2)), (0, 15.0)), "S")
+        for st in (-1, 1)
+        for s1 in np.arange(0.2, 1.8, 0.1)
+        for s2 in np.arange(0.0, 1.8, 0.1)
+    ]
+    samples = [p.sample(0.05) for p in paths]
+    rng = np.random.default_rng(1)
+    for _ in range(300):
+        posts = [
+            (rng.uniform(2.0, 3.6), rng.uniform(0.6, 2.0)),
+            (rng.uniform(2.0, 3.6), rng.uniform(-2.0, -0.6)),
+        ]
+        region = box(-30, -30, 30, 30)
+        for c in posts:
+            region = region.difference(Point(*c).buffer(0.05))
+        builder = RouteBuilder(machine, region)
+        if builder._boxed_in(start, 1.0):
+            assert not any(
+                shapely.contains_xy(builder.clear, pts[:, 0], pts[:, 1]).all() for pts in samples
+            )

@@ -271,11 +271,12 @@ class RouteBuilder:
     def _boxed_in(self, pose: Pose, direction: float) -> bool:
         """Whether no path can leave ``pose`` (``direction`` 1) or arrive at it (-1): every
         path starts (ends) with a left arc, a straight or a right arc, forward or, for a
-        machine that may reverse, backward; none of these first (last) metres stays clear."""
+        machine that may reverse, backward, and over its first (last) half metre these fan
+        out by only centimetres; none of them stays clear."""
         r = self.machine.turn_radius_m
         if r <= 0:
             return False  # it turns on the spot
-        step = max(0.5, min(2.0, 0.5 * r))
+        step = min(0.5, 0.1 * r)
         gears = (1.0, -1.0) if self.machine.can_reverse else (1.0,)
         for gear in gears:
             for steer in (-1, 0, 1):
