@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -94,3 +95,34 @@ def test_rectangle_corners_are_worked_by_a_reversing_machine() -> None:
     turns = [s for s in square.segments if s.label == "square-corner"]
     assert all(s.kind is SegmentKind.TURN for s in turns)
     assert any(s.reverse for s in turns)
+
+
+@pytest.mark.parametrize("turn_deg", [60, 75, 90, 120, 150])
+@pytest.mark.parametrize("left", [True, False])
+def test_a_squared_corner_leaves_less_unworked_beside_its_sides(turn_deg: int, left: bool) -> None:
+    d = math.radians(turn_deg) * (1 if left else -1)
+    u, v = np.array([1.0, 0.0]), np.array([math.cos(d), math.sin(d)])
+    q = R * math.tan(abs(d) / 2)
+    corner = np.array([50.0, 0.0])
+    t1 = corner - q * u
+    centre = t1 + R * np.array([-u[1], u[0]]) * (1 if left else -1)
+    a0 = math.atan2(*(t1 - centre)[::-1])
+    angles = a0 + np.linspace(0, d, 9)
+    arc = list(centre + R * np.column_stack([np.cos(angles), np.sin(angles)]))
+    line = LineString([corner - 50 * u, *arc, corner + 50 * v])
+    sharp = LineString([corner - 50 * u, corner, corner + 50 * v])
+    region = sharp.buffer(W / 2 + 0.5, cap_style="flat", join_style="mitre", mitre_limit=50)
+    fill = square_corners(line, W, R, region)
+    assert fill is not None and len(fill.turns) == 1
+    worked = shapely.union_all([_sweep(p) for p in fill.works])
+    # each side's own strip up to the corner point (the ground a sharp corner would work)
+    sides = _sweep(LineString([corner - 50 * u, corner])).union(
+        _sweep(LineString([corner, corner + 50 * v]))
+    )
+    # it leaves less of them unworked than rounding does, and nothing at a right angle (where
+    # closing a gap would work more ground twice than it adds, the gap is left)
+    missed = sides.difference(worked).area
+    assert missed < sides.difference(_sweep(line)).area
+    if turn_deg == 90:
+        assert missed < 0.01
+    assert worked.area > _sweep(line).area

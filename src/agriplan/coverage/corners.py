@@ -118,29 +118,25 @@ def square_corners(
         corner = t1 + q * u
         if np.hypot(*(corner + q * v - t2)) > 1e-3 * max(1.0, radius_m):
             continue  # not one arc between two straights
-        # how far into the corner each strip reaches without leaving the pass's own band
+        # how far into the corner the incoming strip reaches without leaving its own band
         e = half * (1.0 - abs(math.cos(delta))) / math.sin(abs(delta))
         a = corner + e * u
-        b = corner + e * v
-        if q <= e and np.hypot(*(xy[i1 + 1] - t2)) <= e - q:
-            continue  # the next side is too short to start working on beyond the corner
-        into = LineString([t1, a]).buffer(half, cap_style="flat")
-        out_of = LineString([b, t2] if q > e else [b, xy[i1 + 1]]).buffer(half, cap_style="flat")
-        if not (allowed.covers(into) and allowed.covers(out_of)):
+        if not allowed.covers(LineString([t1, a]).buffer(half, cap_style="flat")):
             continue
-        # square only where that works more ground than the rounded corner, measured with the
-        # straights either side (on a shallow corner the wedge inside the turn is lost)
         before = LineString([xy[i0 - 1], t1, a]).buffer(half, cap_style="flat")
-        after = LineString([b, t2, xy[i1 + 1]] if q > e else [b, xy[i1 + 1]])
         rounded = LineString(xy[i0 - 1 : i1 + 2]).buffer(half, cap_style="flat")
-        if before.union(after.buffer(half, cap_style="flat")).area <= rounded.area:
+        start = _next_start(before, corner, v, t2, xy[i1 + 1], q, e, half, delta, allowed)
+        # square only where that works more ground than the rounded corner
+        if start is None or start[1] <= rounded.area:
             continue
+        t = start[0]
+        b = corner + t * v
         works.append(_clean([*head, *xy[rest_from : i0 + 1], a]))
         steer = 1 if delta > 0 else -1
-        prims = ((0, -(e + q)), (steer, radius_m * abs(delta)), (0, e - q))
+        prims = ((0, -(e + q)), (steer, radius_m * abs(delta)), (0, t - q))
         pose = Pose(float(a[0]), float(a[1]), math.atan2(u[1], u[0]))
         turns.append(Curve(pose, radius_m, prims, "square-corner"))
-        head = [b, t2] if q > e else [b]
+        head = [b, t2] if q > t else [b]
         rest_from = i1 + 1
     if not turns:
         return None
@@ -148,6 +144,40 @@ def square_corners(
     if any(w.length < 1e-6 for w in works):
         return None
     return CornerFill(tuple(works), tuple(turns))
+
+
+def _next_start(
+    before: Polygon,
+    corner: np.ndarray,
+    v: np.ndarray,
+    t2: np.ndarray,
+    onward: np.ndarray,
+    q: float,
+    e: float,
+    half: float,
+    delta: float,
+    allowed: Polygon,
+) -> tuple[float, float] | None:
+    """Where the next side's work starts (``corner + t * v``) and the area the two strips then
+    work. A corner of other than 90 degrees leaves a gap beside the incoming strip's end unless
+    the next strip begins before the corner point; it begins as early as pays: the ground it
+    adds, less the ground it works twice."""
+    earliest = min(e, -half * math.tan(0.5 * abs(delta)) - 0.25 * half)
+    found: list[tuple[float, float]] = []
+    for t in np.linspace(e, earliest, 6):
+        b = corner + t * v
+        if t >= q + np.hypot(*(onward - t2)) - 1e-6:
+            continue  # the next side ends before the start
+        after = LineString([b, t2, onward] if q > t else [b, onward]).buffer(half, cap_style="flat")
+        if not allowed.covers(after):
+            continue
+        union = float(before.union(after).area)
+        overlap = float(before.area + after.area) - union
+        found.append((union - overlap, float(t), union))
+    if not found:
+        return None
+    _, t, union = max(found)
+    return t, union
 
 
 def _clean(points: list[np.ndarray]) -> LineString:
