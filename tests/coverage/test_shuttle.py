@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections import Counter
 
 import pytest
@@ -98,3 +99,17 @@ def test_sharp_transit_corners_become_manoeuvres_where_one_fits(
     assert all(free.buffer(1e-6).covers(s.geometry) for s in segs)
     assert math.dist(segs[0].geometry.coords[0], (2, mid)) < 1e-9
     assert math.dist(segs[-1].geometry.coords[-1], (60 - mid, 58)) < 1e-9
+
+
+def test_the_second_way_of_a_shuttle_plan_keeps_its_mouth_and_mirrors_its_order() -> None:
+    from agriplan.coverage.multicell import _second_way
+
+    first = plan_shuttle_cell(ARM, REVERSING, FIELD.boundary, from_far_end=True)
+    assert first is not None
+    second = _second_way(first, REVERSING, CoverageOptions(), FIELD.boundary, None)
+    assert second is not None
+    n = len(first.tracks)
+    assert [t.index for t in first.tracks] == list(range(n))
+    assert [t.index for t in second.tracks] == list(range(n))[::-1]
+    for plan in (first, second):  # both start at the mouth (x = 0.5) heading into the strip
+        assert abs(plan.start.x - 0.5) < 1e-6 and math.cos(plan.start.heading) < 0

@@ -1088,10 +1088,16 @@ def _second_way(
     if cp.strategy is Strategy.SHUTTLE:
         from agriplan.coverage.shuttle import plan_shuttle_cell
 
-        # the shuttles from the other end of the strip
-        from_low_end = math.cos(cp.start.heading - cp.angle_rad) > 0
+        # the same mouth, the tracks in the other order
+        from_high_end = math.cos(cp.start.heading - cp.angle_rad) < 0
+        first_low = cp.tracks[0].index == 0
         return plan_shuttle_cell(
-            cp.cell, machine, region, angle_rad=cp.angle_rad, from_far_end=from_low_end
+            cp.cell,
+            machine,
+            region,
+            angle_rad=cp.angle_rad,
+            from_far_end=from_high_end,
+            last_first=first_low,
         )
 
     opts = _cell_options(options, cp.angle_rad if fixed is None else fixed)

@@ -49,6 +49,7 @@ def plan_shuttle_cell(
     *,
     angle_rad: float | None = None,
     from_far_end: bool = False,
+    last_first: bool = False,
 ) -> CellPlan | None:
     """Work ``cell`` in shuttles: every track in forward, back out in reverse.
 
@@ -64,6 +65,8 @@ def plan_shuttle_cell(
         Track direction; default the strip's long axis.
     from_far_end : bool
         Start every track at the strip's high end along the tracks instead of its low end.
+    last_first : bool
+        Work the tracks from the last across the strip to the first (the mirror-image way).
 
     Returns
     -------
@@ -82,7 +85,8 @@ def plan_shuttle_cell(
         return None
     builder = RouteBuilder(machine, frame.to_local(region))
     tracks: list[Track] = []
-    for k, line in enumerate(layout.lines):
+    order = list(enumerate(layout.lines))
+    for k, line in order[::-1] if last_first else order:
         inward = LineString(list(line.coords)[::-1]) if from_far_end else line
         (x0, y0), (x1, y1) = inward.coords[0][:2], inward.coords[-1][:2]
         heading = math.atan2(y1 - y0, x1 - x0)
