@@ -163,7 +163,7 @@ def _next_start(
     the next strip begins before the corner point; it begins as early as pays: the ground it
     adds, less the ground it works twice."""
     earliest = min(e, -half * math.tan(0.5 * abs(delta)) - 0.25 * half)
-    found: list[tuple[float, float]] = []
+    found: list[tuple[float, float, float]] = []
     for t in np.linspace(e, earliest, 6):
         b = corner + t * v
         if t >= q + np.hypot(*(onward - t2)) - 1e-6:
