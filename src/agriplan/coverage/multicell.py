@@ -1114,6 +1114,3 @@ def _second_way(
     ):
         return None
     return alt
-
-
-_ = BaseGeometry

@@ -11,7 +11,7 @@ import time
 
 from shapely.geometry import Polygon
 
-from agriplan.coverage.cell_plan import EntryLike, check_cell, plan_cell
+from agriplan.coverage.cell_plan import check_cell, plan_cell
 from agriplan.coverage.direction import candidate_angles, fixed_direction
 from agriplan.coverage.metrics import compute_metrics
 from agriplan.coverage.types import CoverageOptions, CoveragePlan
@@ -161,6 +161,3 @@ def _refuse_outside(field: Field, machine: Machine, outside_m2: float, passes: i
         + ", ".join(ways[:-1])
         + f" or {ways[-1]}; or accept it with allow_outside=True (--allow-outside)"
     )
-
-
-_ = EntryLike
