@@ -157,3 +157,16 @@ def test_cover_reverse_works_corners_square_unless_told_to_round_them(field_file
     assert forward["coverage_ratio"] < 0.998 and rounded["coverage_ratio"] < 0.998
     assert square["coverage_ratio"] > 0.9995
     assert square["outside_area_m2"] < 0.05
+
+
+def test_cover_warns_of_transit_corners_no_turn_fits() -> None:
+    from pathlib import Path
+
+    field = Path(__file__).resolve().parents[2] / "examples" / "fields" / "ee_field_130.wkt"
+    args = ["cover", str(field), "--width", "3", "--turn-radius", "5"]
+    metrics = json.loads(runner.invoke(app, [*args, "--json"]).stdout)
+    text = runner.invoke(app, args)
+    assert text.exit_code == 0, text.output
+    sharp = metrics["sharp_corners"]
+    assert sharp > 0  # three obstacles close to the boundary: narrow gaps
+    assert f"{sharp} transit corner(s) where no manoeuvre of radius 5 m fits" in text.output

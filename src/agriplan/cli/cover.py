@@ -231,6 +231,12 @@ def cover(
         f"  working {m.working_length_m:.0f} m, non-working {m.nonworking_length_m:.0f} m, "
         f"{m.turns} turns, {m.tracks} tracks, about {m.estimated_time_s / 60:.0f} min"
     )
+    sharp = getattr(m, "sharp_corners", 0)
+    if sharp:
+        con.print(
+            f"  [yellow]warning[/]: {sharp} transit corner(s) where no manoeuvre of radius "
+            f"{machine.turn_radius_m:g} m fits: the route changes heading on the spot there"
+        )
     for path in (output, csv_path, plot):
         if path is not None:
             con.print(f"  wrote {path}")
