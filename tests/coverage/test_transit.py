@@ -143,3 +143,14 @@ def test_fillet_keeps_the_corner_when_the_arc_would_leave_the_free_region():
     free = box(-1, -40, 1, 1).union(box(-1, -1, 40, 1))
     path = LineString([(0, -39), (0, 0), (39, 0)])
     assert fillet_corners(path, free, 5.0).equals(path)
+
+
+def test_manoeuvres_may_reach_the_clearance_the_polyline_keeps_a_margin_from() -> None:
+    # a headland pass runs exactly half a width from the boundary: a manoeuvre must be able to
+    # end there, while the visibility graph keeps its margin for simplification
+    field = box(0, 0, 100, 60).difference(box(40, 20, 60, 40))
+    tg = transit_graph(field, 1.5)
+    on_pass = [Point(50, 1.5), Point(1.5, 30), Point(50, 18.5)]  # 1.5 m from an edge
+    assert all(tg.clear.covers(p) and not tg.free.covers(p) for p in on_pass)
+    assert not tg.clear.covers(Point(50, 1.45))  # nearer than the clearance less 1 cm
+    assert tg.clear.covers(tg.free)

@@ -267,11 +267,12 @@ _FREE_CACHE: dict[int, tuple[TransitGraph, BaseGeometry]] = {}
 
 
 def _prepared_free(tg: TransitGraph) -> BaseGeometry:
-    """The free region of ``tg`` grown by 1e-6 m and prepared, built once per graph."""
+    """Where manoeuvres of ``tg``'s transits may drive (its ``clear`` region, or the free
+    region grown by 1e-6 m), prepared, built once per graph."""
     hit = _FREE_CACHE.get(id(tg))
     if hit is not None and hit[0] is tg:
         return hit[1]
-    free = tg.free.buffer(1e-6)
+    free = tg.clear if tg.clear is not None else tg.free.buffer(1e-6)
     shapely.prepare(free)
     if len(_FREE_CACHE) >= 4:
         _FREE_CACHE.clear()
@@ -324,10 +325,11 @@ def _drive_along(
 ) -> tuple[list[Segment], int]:
     """Follow the transit polyline from pose ``a`` to pose ``b`` with manoeuvres that fit.
 
-    Poses are taken along the line every R/2 or so (tangent headings); from each pose the
-    farthest one a manoeuvre (Dubins, or Reeds-Shepp with reversing) reaches inside the free
-    region is driven to. Where none fits the line itself is followed to the next pose: that
-    corner stays sharp and is counted. Returns the segments and the number of sharp corners.
+    Poses are taken along the line every R/2 or so (tangent headings; a machine that may
+    reverse may also face backwards); from each pose the farthest one a manoeuvre (Dubins, or
+    Reeds-Shepp with reversing) reaches inside the free region is driven to. Where none fits
+    the line itself is followed to the next pose: that corner stays sharp and is counted.
+    Returns the segments and the number of sharp corners.
     """
     from agriplan.coverage.turns import connect
 
@@ -349,10 +351,20 @@ def _drive_along(
     while i < last:
         tries = sorted({last, *(i + 2**k for k in range(12) if i + 2**k < last)}, reverse=True)
         for j in tries:
-            curve, ok = connect(poses[i], poses[j], r, can_reverse, fits)
-            if ok:
-                segs.extend(_curve_segments(curve, SegmentKind.TRANSIT, step))
+            # a machine that may reverse may also back along the line (facing the other way)
+            goals = [poses[j]]
+            if can_reverse and j < last:
+                goals.append(Pose(poses[j].x, poses[j].y, poses[j].heading + math.pi))
+            found = None
+            for goal in goals:
+                curve, ok = connect(poses[i], goal, r, can_reverse, fits)
+                if ok:
+                    found = (curve, goal)
+                    break
+            if found is not None:
+                segs.extend(_curve_segments(found[0], SegmentKind.TRANSIT, step))
                 i = j
+                poses[i] = found[1]
                 break
         else:
             piece = ops.substring(line, dist[i], dist[i + 1])

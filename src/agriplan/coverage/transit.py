@@ -36,6 +36,8 @@ __all__ = [
 DEFAULT_MARGIN_M = 0.15
 """Extra clearance beyond half the working width, metres: absorbs arc approximation and
 simplification, so a transit stays clear of the boundary by at least half the width."""
+CLEAR_TOLERANCE_M = 0.01
+"""Slack on the clearance of manoeuvres (chords of sampled arcs), metres, as in route building."""
 _QUAD_SEGS = 4
 
 _Node = int | tuple[str, int]
@@ -56,12 +58,17 @@ class TransitGraph:
         Nodes 0..n-1, edges between mutually visible corners weighted by length (``weight``, m).
     clearance_m : float
         Distance kept from the boundary and the obstacles, metres.
+    clear : shapely.Polygon or MultiPolygon or None
+        Where the reference point of a manoeuvre may be: the workable area eroded by the
+        clearance less :data:`CLEAR_TOLERANCE_M`, not simplified (``free`` keeps a margin more,
+        so a manoeuvre ending where a headland pass starts would not fit in it).
     """
 
     free: BaseGeometry
     nodes: np.ndarray
     graph: nx.Graph
     clearance_m: float
+    clear: BaseGeometry | None = None
 
 
 def _concave_corners(free: BaseGeometry) -> np.ndarray:
@@ -130,7 +137,8 @@ def transit_graph(
         ok = _visible(free, nodes[i], nodes[j])
         d = np.hypot(*(nodes[i] - nodes[j]).T)
         g.add_weighted_edges_from(zip(i[ok].tolist(), j[ok].tolist(), d[ok].tolist(), strict=True))
-    return TransitGraph(free=free, nodes=nodes, graph=g, clearance_m=clearance_m)
+    clear = workable.buffer(-max(clearance_m - CLEAR_TOLERANCE_M, 0.0), quad_segs=8)
+    return TransitGraph(free=free, nodes=nodes, graph=g, clearance_m=clearance_m, clear=clear)
 
 
 def _attach(tg: TransitGraph, g: nx.Graph, key: object, xy: np.ndarray) -> None:
