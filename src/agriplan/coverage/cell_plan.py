@@ -22,7 +22,7 @@ from shapely.geometry.polygon import orient
 from agriplan.coverage.direction import Direction, candidate_angles, fixed_direction
 from agriplan.coverage.graph import build_track_graph
 from agriplan.coverage.headlands import auto_headland_passes
-from agriplan.coverage.layout import CellLayout, TrackFrame, make_layout
+from agriplan.coverage.layout import CellLayout, make_layout
 from agriplan.coverage.ordering import Order, OrderProblem, solve_boustrophedon
 from agriplan.coverage.route import EntryLike, RouteMemo, build_route
 from agriplan.coverage.types import (
@@ -33,7 +33,6 @@ from agriplan.coverage.types import (
     Segment,
     SegmentKind,
     Strategy,
-    Track,
 )
 from agriplan.errors import (
     InfeasiblePlanError,
@@ -90,23 +89,6 @@ def _validate_point(value: EntryLike, region: Polygon, what: str) -> None:
             "inside "
             "the boundary (in the field's coordinates)"
         )
-
-
-def _to_world(
-    frame: TrackFrame, segments: list[Segment], tracks: list[Track]
-) -> tuple[list[Segment], list[Track]]:
-    a = frame.angle
-    segs = [
-        replace(
-            s,
-            geometry=frame.to_world(s.geometry),
-            start_heading=s.start_heading + a,
-            end_heading=s.end_heading + a,
-        )
-        for s in segments
-    ]
-    trs = [replace(t, line=frame.to_world(t.line)) for t in tracks]
-    return segs, trs
 
 
 def _estimate(lay: CellLayout, machine: Machine, options: CoverageOptions) -> float:
@@ -364,7 +346,8 @@ def plan_cell(
                         break
     chosen = best[0]
     _, lay, segs, trs, order, costs, direction = chosen
-    segs_w, trs_w = _to_world(lay.frame, segs, trs)
+    segs_w = lay.frame.segments_to_world(segs)
+    trs_w = [replace(t, line=lay.frame.to_world(t.line)) for t in trs]
     frame = lay.frame
     heads = tuple(frame.to_world(t) for t in lay.headlands.t_areas)
     if not segs_w:

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 import shapely
@@ -19,7 +20,7 @@ from shapely.geometry.polygon import orient
 from agriplan.coverage.direction import Direction
 from agriplan.coverage.headlands import HeadlandPass, Headlands, make_headlands
 from agriplan.coverage.tracks import TrackLayout, crosses_in_one_piece, layout_tracks
-from agriplan.coverage.types import CoverageOptions, Pose
+from agriplan.coverage.types import CoverageOptions, Pose, Segment
 from agriplan.machine import Machine
 
 __all__ = ["CellLayout", "TrackFrame", "make_layout"]
@@ -38,6 +39,19 @@ class TrackFrame:
     def to_world(self, geom: BaseGeometry) -> BaseGeometry:
         g = affinity.rotate(geom, self.angle, origin=(0.0, 0.0), use_radians=True)
         return affinity.translate(g, self.cx, self.cy)
+
+    def segments_to_world(self, segments: Sequence[Segment]) -> list[Segment]:
+        """Route segments (geometry and headings) from this frame to the planning CRS."""
+        a = self.angle
+        return [
+            replace(
+                s,
+                geometry=self.to_world(s.geometry),
+                start_heading=s.start_heading + a,
+                end_heading=s.end_heading + a,
+            )
+            for s in segments
+        ]
 
     def pose_to_local(self, pose: Pose) -> Pose:
         c, s = math.cos(self.angle), math.sin(self.angle)

@@ -17,7 +17,7 @@ import shapely
 import shapely.ops
 from shapely.geometry import LineString, Point, Polygon
 
-from agriplan.coverage.corners import square_corners
+from agriplan.coverage.corners import CornerFill, square_corners
 from agriplan.coverage.graph import INFEASIBLE_COST, build_track_graph
 from agriplan.coverage.headlands import HeadlandPass, Headlands
 from agriplan.coverage.layout import CellLayout, TrackFrame
@@ -109,6 +109,7 @@ class RouteMemo:
         self.via: dict[tuple[float, ...], tuple[Curve, Curve] | None] = {}
         self.least: dict[tuple[float, ...], Curve] = {}
         self.along: dict[tuple[float, ...], tuple[float, Curve] | None] = {}
+        self.corners: dict[bytes, CornerFill | None] = {}
 
 
 def _key(a: Pose, b: Pose) -> tuple[float, ...]:
@@ -298,9 +299,13 @@ class RouteBuilder:
         corners are worked square (:func:`agriplan.coverage.corners.square_corners`)."""
         fill = None
         if square and self.machine.can_reverse:
-            fill = square_corners(
-                line, self.machine.width_m, self.machine.turn_radius_m, self.region
-            )
+            key = line.wkb  # the same passes come back in every route built over the layout
+            if key not in self.memo.corners:
+                m = self.machine
+                self.memo.corners[key] = square_corners(
+                    line, m.width_m, m.turn_radius_m, self.region
+                )
+            fill = self.memo.corners[key]
         if fill is None:
             self.work(line, track)
             return

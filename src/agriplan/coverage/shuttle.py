@@ -10,7 +10,6 @@ end of the strip (its mouth); :func:`plan_shuttle_cell` plans either end.
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 
 from shapely.geometry import LineString, Polygon
 from shapely.geometry.polygon import orient
@@ -99,16 +98,7 @@ def plan_shuttle_cell(
         )
         builder.pose = Pose(x0, y0, heading)
         tracks.append(Track(frame.to_world(line), k, TrackRole.WORKING, 0))
-    a = frame.angle
-    segments = tuple(
-        replace(
-            s,
-            geometry=frame.to_world(s.geometry),
-            start_heading=s.start_heading + a,
-            end_heading=s.end_heading + a,
-        )
-        for s in builder.segments
-    )
+    segments = tuple(frame.segments_to_world(builder.segments))
     cost = sum(s.length_m for s in segments if s.kind is not SegmentKind.WORK)
     return CellPlan(
         cell=cell,
