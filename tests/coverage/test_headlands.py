@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from shapely.geometry import Polygon, box
 
 from agriplan.coverage.graph import INFEASIBLE_COST, build_track_graph, turn_estimate
@@ -94,3 +96,40 @@ def test_rings_turned_into_the_track_frame_match_rings_built_there() -> None:
         for a, b in zip(lay.headlands.passes, direct.passes, strict=True):
             assert a.line.hausdorff_distance(b.line) < 0.025
         assert lay.headlands.w_area.symmetric_difference(direct.w_area).area < 0.01
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 10_000))
+def test_headland_passes_are_drivable_and_stay_inside_around_reflex_corners(seed: int) -> None:
+    from shapely.geometry import LineString
+
+    from agriplan.coverage.drivable import sharp_corners
+    from agriplan.coverage.headlands import _pass_rings
+    from agriplan.coverage.types import Segment, SegmentKind
+
+    rng = np.random.default_rng(seed)
+    angles = np.sort(rng.uniform(0, 2 * np.pi, 10))
+    radii = rng.uniform(40, 100, 10)  # a star: several reflex corners
+    cell = Polygon(np.column_stack([radii * np.cos(angles), radii * np.sin(angles)]))
+    if not cell.is_valid:
+        return
+    for ring in _pass_rings(cell, 3.0, 5.0, 3):
+        line = LineString(ring.coords)
+        assert (
+            sharp_corners([Segment(SegmentKind.WORK, line, 0, 0, True, False, None, "")], 5.0) == []
+        )
+        assert line.buffer(1.5, cap_style="flat").difference(cell).area < 0.05
+
+
+def test_a_pass_swings_wide_of_a_reflex_corner_it_could_not_turn_round() -> None:
+    from shapely.geometry import Point
+
+    from agriplan.coverage.headlands import _pass_rings
+
+    ell = box(0, 0, 100, 50).union(box(0, 0, 50, 100))  # reflex corner at (50, 50)
+    outer = _pass_rings(ell, 3.0, 5.0, 1)[0]
+    # the 1.5 m offset would turn round the corner on a 1.5 m arc; with R = 5 m the pass stays
+    # farther from it, and it still follows both edges at 1.5 m away from the corner
+    assert outer.distance(Point(50, 50)) > 1.5 + 0.3
+    assert outer.distance(Point(50, 80)) < 1.5 + 1e-6
+    assert outer.distance(Point(80, 50)) < 1.5 + 1e-6

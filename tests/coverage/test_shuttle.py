@@ -70,8 +70,9 @@ def test_sharp_transit_corners_become_manoeuvres_where_one_fits(
     import shapely
     from shapely.geometry import LineString
 
-    from agriplan.coverage.multicell import _count_sharp, _drive_along
-    from agriplan.coverage.types import Pose
+    from agriplan.coverage.drivable import sharp_corners
+    from agriplan.coverage.multicell import _drive_along
+    from agriplan.coverage.types import Pose, Segment, SegmentKind
 
     # an L-shaped lane: the path of a 3 m implement keeps 1.5 m from its sides; the arc of
     # R = 5 m tangent to both legs of the polyline does not fit in its corner
@@ -85,10 +86,11 @@ def test_sharp_transit_corners_become_manoeuvres_where_one_fits(
 
     mid = lane_m / 2
     line = LineString([(2, mid), (60 - mid, mid), (60 - mid, 58)])
-    assert _count_sharp(line) == 1
+    as_driven = Segment(SegmentKind.TRANSIT, line, 0.0, math.pi / 2, False, False, None, "")
+    assert len(sharp_corners([as_driven], 5.0)) == 1
     a, b = Pose(2, mid, 0.0), Pose(60 - mid, 58, math.pi / 2)
-    segs, left = _drive_along(line, a, b, 5.0, reverse, fits, 0.1)
-    assert left == sharp_left
+    segs = _drive_along(line, a, b, 5.0, reverse, fits, 0.1)
+    assert len(sharp_corners(segs, 5.0)) == sharp_left
     if sharp_left:
         return  # a forward-only machine cannot turn in a 5 m lane: the corner stays, counted
     assert any(s.reverse for s in segs) == reverse  # 5 m: a manoeuvre with reversing

@@ -266,7 +266,7 @@ def plan_curved_cell(
                 segs = _curve_segments(curve, SegmentKind.TURN, step)
                 segs = _chain(segs, pose, goal) if segs else segs
             else:
-                segs = _transit(tg, pose, goal, machine, step).segments
+                segs = _transit(tg, pose, goal, machine, step)
             segments.extend(segs)
         out_tracks.append(Track(line, idx, role, 0))
         segments.append(_work(line, idx))

@@ -6,9 +6,11 @@ from x by more than :data:`SIDE_TOLERANCE` (in metres of lateral drift over its 
 edges are *side edges*, covered by the outermost tracks. With ``all_around`` every edge gets
 a headland.
 
-Headland passes follow the boundary at offsets ``(k + 0.5) * width``; their convex corners are
-rounded with the turning radius (the path is the boundary of an opening of the cell by a disc
-of radius R), so the machine can drive them with the tool on.
+Headland passes follow the boundary at offsets ``(k + 0.5) * width``; their corners are rounded
+with the turning radius, so the machine can drive them with the tool on: convex corners by an
+opening of the offset polygon by a disc of radius R, concave ones (at reflex vertices of the
+cell) by a disc of radius R through the corner, joined to the pass by arcs of R (a closing of
+the outside), so the pass swings wide of the corner rather than turning on the spot.
 """
 
 from __future__ import annotations
@@ -39,6 +41,9 @@ SIDE_TOLERANCE = 0.05
 
 _RING_RESOLUTION = 8
 _GRID_M = 1e-6  # snap grid of overlays, metres
+_ZIGZAG_M = 0.05  # pieces of a rounded pass shorter than this are merged, metres
+_ROUNDING_RESOLUTION = 16  # finer than the rings: the closing must not cut into the offset
+_INSIDE_M = 0.02  # how far inside the disc that rounds a concave corner the corner lies, metres
 
 
 @dataclass(frozen=True)
@@ -137,9 +142,8 @@ def _chains(cell: Polygon, mask: np.ndarray) -> list[LineString | LinearRing]:
 def _pass_rings(cell: Polygon, width: float, radius: float, passes: int) -> list[LinearRing]:
     """Pass centre lines, outermost first, at offsets ``(k + 0.5) * width``.
 
-    Each is the boundary at its offset with the convex corners rounded to ``radius`` (an
-    opening of the offset polygon by a disc of radius R). Fewer passes are returned when the
-    cell has no room for them all.
+    Each is the boundary at its offset with its corners rounded to ``radius``
+    (:func:`_rounded`). Fewer passes are returned when the cell has no room for them all.
     """
     rings: list[LinearRing] = []
     for k in range(passes):
@@ -149,11 +153,53 @@ def _pass_rings(cell: Polygon, width: float, radius: float, passes: int) -> list
         )
         if core.is_empty or core.area <= 1e-9:
             break
-        poly = (
-            largest_polygon(core.buffer(radius, quad_segs=_RING_RESOLUTION)) if radius > 0 else core
-        )
+        poly = _rounded(core, radius) if radius > 0 else core
+        if poly.is_empty or poly.area <= 1e-9:
+            break
         rings.append(orient(poly, 1.0).exterior)
     return rings
+
+
+def _rounded(core: Polygon, radius: float) -> Polygon:
+    """``core`` grown by ``radius`` (convex corners rounded) with its concave corners rounded
+    to ``radius`` from inside: the outside, with a disc of that radius through each concave
+    corner (centred along the corner's bisector), closed by the same disc."""
+    grown = largest_polygon(core.buffer(radius, quad_segs=_RING_RESOLUTION))
+    ring = orient(grown, 1.0).exterior
+    xy = np.asarray(ring.coords)[:-1]
+    if len(xy) < 3:
+        return grown
+    d_in = xy - np.roll(xy, 1, axis=0)
+    d_out = np.roll(xy, -1, axis=0) - xy
+    cross = d_in[:, 0] * d_out[:, 1] - d_in[:, 1] * d_out[:, 0]
+    dot = (d_in * d_out).sum(axis=1)
+    turn = np.arctan2(cross, dot)  # negative: a right turn, a concave corner of a CCW ring
+    concave = np.nonzero(turn < -math.radians(1.0))[0]
+    if len(concave) == 0:
+        return grown
+    u_in = d_in[concave] / np.hypot(*d_in[concave].T)[:, None]
+    u_out = d_out[concave] / np.hypot(*d_out[concave].T)[:, None]
+    # the bisector pointing out of the polygon: between the right normals of both edges
+    normal = np.column_stack([u_in[:, 1] + u_out[:, 1], -(u_in[:, 0] + u_out[:, 0])])
+    normal /= np.hypot(*normal.T)[:, None]
+    centres = xy[concave] + (radius - _INSIDE_M) * normal
+    discs = shapely.buffer(shapely.points(centres), radius, quad_segs=_ROUNDING_RESOLUTION)
+    frame = shapely.box(*grown.buffer(3 * radius).bounds)
+    outside = shapely.union_all([frame.difference(grown), *discs], grid_size=_GRID_M)
+    closed = outside.buffer(radius, quad_segs=_ROUNDING_RESOLUTION).buffer(
+        -radius, quad_segs=_ROUNDING_RESOLUTION
+    )
+    rounded = largest_polygon(_overlay(shapely.difference, frame, closed))
+    if rounded.is_empty:
+        return rounded
+    # where the closing's arcs meet the discs and the offset, centimetre zigzags are left
+    xy = np.asarray(orient(rounded, 1.0).exterior.coords)[:-1]
+    keep = [0]
+    for i in range(1, len(xy)):
+        if math.hypot(*(xy[i] - xy[keep[-1]])) >= _ZIGZAG_M:
+            keep.append(i)
+    clean = Polygon(xy[keep]) if len(keep) >= 3 else rounded
+    return largest_polygon(clean if clean.is_valid else shapely.make_valid(clean))
 
 
 def _swept(line: LineString, width: float) -> Polygon:

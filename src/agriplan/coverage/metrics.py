@@ -8,6 +8,7 @@ import numpy as np
 import shapely
 from shapely.geometry.base import BaseGeometry
 
+from agriplan.coverage.drivable import sharp_corners
 from agriplan.coverage.types import CoverageMetrics, Segment, SegmentKind
 from agriplan.geo.field import Field
 from agriplan.machine import Machine
@@ -83,8 +84,10 @@ def compute_metrics(
         field); coverage ratio; overlap (sum of each work segment's covered area minus the
         united covered area, m²); area swept outside the workable field by the implement along
         every segment, turns included (m²); working, non-working and total length (m);
-        number of turns; estimated time (s) from the machine's work, turn and transit speeds.
+        number of turns; estimated time (s) from the machine's work, turn and transit speeds;
+        sharp corners (places the path turns faster than the turning radius allows).
     """
+
     workable = field.workable
     field_area = float(workable.area)
     w = machine.width_m
@@ -130,4 +133,5 @@ def compute_metrics(
         estimated_time_s=time_s,
         planning_time_s=planning_time_s,
         strategy=strategy,
+        sharp_corners=len(sharp_corners(segments, machine.turn_radius_m)),
     )

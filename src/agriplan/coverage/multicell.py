@@ -121,8 +121,6 @@ class MulticellMetrics(CoverageMetrics):
         Length of path inside any obstacle, metres (0 on a plan that passed the check).
     obstacle_swept_m2 : float
         Area the implement sweeps over obstacles, m².
-    sharp_corners : int
-        Transit corners where no arc of the turning radius fits (the machine stops to turn).
     small_obstacles : int
         Obstacles bypassed by local detours instead of cells.
     skipped_area_m2 : float
@@ -134,7 +132,6 @@ class MulticellMetrics(CoverageMetrics):
     n_cells: int = 0
     obstacle_path_m: float = 0.0
     obstacle_swept_m2: float = 0.0
-    sharp_corners: int = 0
     small_obstacles: int = 0
     skipped_area_m2: float = 0.0
     repaired_manoeuvres: int = 0
@@ -257,12 +254,6 @@ def _headings(line: LineString) -> tuple[float, float]:
     return math.atan2(d[0, 1], d[0, 0]), math.atan2(d[-1, 1], d[-1, 0])
 
 
-@dataclass
-class _Transit:
-    segments: list[Segment]
-    sharp: int
-
-
 _FREE_CACHE: dict[int, tuple[TransitGraph, BaseGeometry]] = {}
 
 
@@ -280,13 +271,15 @@ def _prepared_free(tg: TransitGraph) -> BaseGeometry:
     return free
 
 
-def _transit(tg: TransitGraph, a: Pose, b: Pose, machine: Machine, step: float) -> _Transit:
-    """Segments from pose ``a`` to pose ``b`` inside the free region."""
+def _transit(tg: TransitGraph, a: Pose, b: Pose, machine: Machine, step: float) -> list[Segment]:
+    """Segments from pose ``a`` to pose ``b`` inside the free region (corners the turning
+    radius cannot drive are left where no manoeuvre fits: :mod:`agriplan.coverage.drivable`
+    finds them)."""
     from agriplan.coverage.turns import connect
 
     r = machine.turn_radius_m
     if math.hypot(a.x - b.x, a.y - b.y) < JOIN_TOLERANCE_M:
-        return _Transit([], 0)
+        return []
     free = _prepared_free(tg)
 
     def fits(curve: object) -> bool:
@@ -300,18 +293,17 @@ def _transit(tg: TransitGraph, a: Pose, b: Pose, machine: Machine, step: float) 
             if segs:
                 segs[-1] = _end_at(segs[-1], b)
                 segs[0] = _start_at(segs[0], a)
-                return _Transit(segs, 0)
+                return segs
     line = shortest_transit(tg, (a.x, a.y), (b.x, b.y), turn_radius_m=r)
     if r > 0 and line.length > 1e-6:
-        segs, sharp = _drive_along(line, a, b, r, machine.can_reverse, fits, step)
+        segs = _drive_along(line, a, b, r, machine.can_reverse, fits, step)
     else:
         g0, g1 = _headings(line)
         segs = [Segment(SegmentKind.TRANSIT, line, g0, g1, False, False, None, "transit")]
-        sharp = _count_sharp(line)
     segs = [s for s in segs if s.geometry.length > 1e-9]
     if not segs:
-        return _Transit([], 0)
-    return _Transit(_chain(segs, a, b), sharp)
+        return []
+    return _chain(segs, a, b)
 
 
 def _drive_along(
@@ -322,14 +314,13 @@ def _drive_along(
     can_reverse: bool,
     fits: Callable[[object], bool],
     step: float,
-) -> tuple[list[Segment], int]:
+) -> list[Segment]:
     """Follow the transit polyline from pose ``a`` to pose ``b`` with manoeuvres that fit.
 
     Poses are taken along the line every R/2 or so (tangent headings; a machine that may
     reverse may also face backwards); from each pose the farthest one a manoeuvre (Dubins, or
     Reeds-Shepp with reversing) reaches inside the free region is driven to. Where none fits
-    the line itself is followed to the next pose: that corner stays sharp and is counted.
-    Returns the segments and the number of sharp corners.
+    the line itself is followed to the next pose (that corner stays sharp).
     """
     from agriplan.coverage.turns import connect
 
@@ -345,7 +336,6 @@ def _drive_along(
     poses.append(b)
     dist = [0.0] + [line.length * k / n for k in range(1, n)] + [line.length]
     segs: list[Segment] = []
-    sharp = 0
     i = 0
     last = len(poses) - 1
     while i < last:
@@ -369,15 +359,11 @@ def _drive_along(
         else:
             piece = ops.substring(line, dist[i], dist[i + 1])
             g0, g1 = _headings(piece)
-            sharp += int(abs(math.remainder(g0 - poses[i].heading, 2 * math.pi)) > 1e-3)
-            sharp += _count_sharp(piece)
             segs.append(Segment(SegmentKind.TRANSIT, piece, g0, g1, False, False, None, "transit"))
             i += 1
-            if i == last:
-                sharp += int(abs(math.remainder(b.heading - g1, 2 * math.pi)) > 1e-3)
-            else:
+            if i < last:
                 poses[i] = Pose(poses[i].x, poses[i].y, g1)
-    return segs, sharp
+    return segs
 
 
 def _start_at(seg: Segment, pose: Pose) -> Segment:
@@ -400,17 +386,6 @@ def _chain(segs: list[Segment], a: Pose, b: Pose) -> list[Segment]:
         out.append(_start_at(s, Pose(end[0], end[1], s.start_heading)))
     out[-1] = _end_at(out[-1], b)
     return out
-
-
-def _count_sharp(line: LineString) -> int:
-    xy = np.asarray(line.coords)
-    d = np.diff(xy, axis=0)
-    d = d[np.hypot(d[:, 0], d[:, 1]) > 1e-9]
-    if len(d) < 2:
-        return 0
-    h = np.arctan2(d[:, 1], d[:, 0])
-    turn = np.abs(np.remainder(np.diff(h) + math.pi, 2 * math.pi) - math.pi)
-    return int(np.count_nonzero(turn > math.radians(15)))
 
 
 def _violates(segs: Sequence[Segment], workable: BaseGeometry, half: float) -> bool:
@@ -441,7 +416,7 @@ def _repair(
             return
         if _violates(run, prepared, half):
             a, b = run[0].start, run[-1].end
-            out.extend(_transit(tg, a, b, machine, step).segments)
+            out.extend(_transit(tg, a, b, machine, step))
             fixed += 1
         else:
             out.extend(run)
@@ -808,25 +783,20 @@ def _straight_route(
         ) from err
 
     segments: list[Segment] = []
-    sharp = 0
     chosen = [ways[n][1] for n in route.nodes]
     first = chosen[0]
     start_pose = _area_point(options.entry, first.start, tg)
     here: Pose | None = start_pose
     for cp in chosen:
         if here is not None:
-            tr = _transit(tg, here, cp.start, machine, step)
-            segments.extend(tr.segments)
-            sharp += tr.sharp
+            segments.extend(_transit(tg, here, cp.start, machine, step))
         segments.extend(cp.segments)
         here = cp.end
     end_pose = _area_point(options.exit, chosen[-1].end, tg)
     if end_pose is not None and here is not None:
-        tr = _transit(tg, here, end_pose, machine, step)
-        segments.extend(tr.segments)
-        sharp += tr.sharp
+        segments.extend(_transit(tg, here, end_pose, machine, step))
 
-    counts = {"sharp": float(sharp), "repaired": float(repaired), "skipped": skipped}
+    counts = {"repaired": float(repaired), "skipped": skipped}
     return chosen, segments, counts, route.strategy
 
 
@@ -855,18 +825,13 @@ def _curved_candidate(
         cp = obst.bypass_small_obstacles(cp, small, machine, drive_region)
     cp, repaired = _repair(cp, tg, drive_region, machine, step)
     segments = list(cp.segments)
-    sharp = 0
     start = _area_point(options.entry, cp.start, tg)
     if start is not None:
-        tr = _transit(tg, start, cp.start, machine, step)
-        segments = tr.segments + segments
-        sharp += tr.sharp
+        segments = _transit(tg, start, cp.start, machine, step) + segments
     end = _area_point(options.exit, cp.end, tg)
     if end is not None:
-        tr = _transit(tg, cp.end, end, machine, step)
-        segments = segments + tr.segments
-        sharp += tr.sharp
-    return [cp], segments, {"sharp": float(sharp), "repaired": float(repaired), "skipped": 0.0}
+        segments = segments + _transit(tg, cp.end, end, machine, step)
+    return [cp], segments, {"repaired": float(repaired), "skipped": 0.0}
 
 
 def _worked_area(segments: Sequence[Segment], workable: BaseGeometry, width_m: float) -> float:
@@ -1040,7 +1005,6 @@ def plan_multicell(
         c_chosen, c_segments, c_counts = curved
         if not segments or _prefer_curved(c_segments, segments, workable, machine, options):
             chosen, segments, counts, cells_strategy = c_chosen, c_segments, c_counts, "curved"
-    sharp = int(counts.get("sharp", 0))
     repaired = int(counts.get("repaired", 0))
     skipped = float(counts.get("skipped", 0.0))
 
@@ -1063,7 +1027,6 @@ def plan_multicell(
         n_cells=len(chosen),
         obstacle_path_m=check.obstacle_path_m,
         obstacle_swept_m2=check.obstacle_swept_m2,
-        sharp_corners=sharp,
         small_obstacles=len(small),
         skipped_area_m2=skipped,
         repaired_manoeuvres=repaired,

@@ -433,6 +433,9 @@ class CoverageMetrics:
     estimated_time_s: float
     planning_time_s: float = 0.0
     strategy: str = ""
+    sharp_corners: int = 0
+    """Places where the path turns faster than the turning radius allows
+    (:mod:`agriplan.coverage.drivable`): the machine would have to stop and turn there."""
 
     def as_dict(self) -> dict[str, Any]:
         from dataclasses import asdict
