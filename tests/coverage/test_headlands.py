@@ -129,7 +129,8 @@ def test_a_pass_swings_wide_of_a_reflex_corner_it_could_not_turn_round() -> None
     ell = box(0, 0, 100, 50).union(box(0, 0, 50, 100))  # reflex corner at (50, 50)
     outer = _pass_rings(ell, 3.0, 5.0, 1)[0]
     # the 1.5 m offset would turn round the corner on a 1.5 m arc; with R = 5 m the pass stays
-    # farther from it, and it still follows both edges at 1.5 m away from the corner
+    # farther from it, and it still follows both edges at 1.5 m (to a centimetre: the arcs
+    # that join it to them are sampled) away from the corner
     assert outer.distance(Point(50, 50)) > 1.5 + 0.3
-    assert outer.distance(Point(50, 80)) < 1.5 + 1e-6
-    assert outer.distance(Point(80, 50)) < 1.5 + 1e-6
+    assert outer.distance(Point(50, 80)) < 1.5 + 0.01
+    assert outer.distance(Point(80, 50)) < 1.5 + 0.01
