@@ -205,7 +205,7 @@ def main() -> int:
     ok = [r for r in records if r["status"] in ("ok", "unsafe")]
     sharp = [int(r["sharp"]) for r in ok if int(r["sharp"])]  # type: ignore[call-overload]
     print(
-        f"\nparcels whose transits keep sharp corners (no arc of radius R fits there): "
+        f"\nparcels whose route keeps sharp corners (no arc of radius R fits there): "
         f"{len(sharp)} of {len(ok)}, at most {max(sharp, default=0)} corners"
     )
     below = [r for r in ok if float(r["coverage"]) < 0.99]  # type: ignore[arg-type]

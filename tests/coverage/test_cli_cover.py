@@ -159,14 +159,21 @@ def test_cover_reverse_works_corners_square_unless_told_to_round_them(field_file
     assert square["outside_area_m2"] < 0.05
 
 
-def test_cover_warns_of_transit_corners_no_turn_fits() -> None:
+def test_cover_warns_of_sharp_corners_and_marks_them_in_the_geojson(tmp_path) -> None:
     from pathlib import Path
 
     field = Path(__file__).resolve().parents[2] / "examples" / "fields" / "ee_field_130.wkt"
     args = ["cover", str(field), "--width", "3", "--turn-radius", "5"]
-    metrics = json.loads(runner.invoke(app, [*args, "--json"]).stdout)
+    out = tmp_path / "plan.geojson"
+    # one run (the planner's time budget may make two runs differ)
+    metrics = json.loads(runner.invoke(app, [*args, "--json", "-o", str(out)]).stdout)
+    feats = json.loads(out.read_text())["features"]
     text = runner.invoke(app, args)
     assert text.exit_code == 0, text.output
     sharp = metrics["sharp_corners"]
     assert sharp > 0  # three obstacles close to the boundary: narrow gaps
-    assert f"{sharp} transit corner(s) where no manoeuvre of radius 5 m fits" in text.output
+    assert "sharp corner(s) where no manoeuvre of radius 5 m fits" in " ".join(text.output.split())
+    corners = [f for f in feats if f["properties"]["kind"] == "sharp_corner"]
+    assert len(corners) == sharp
+    assert all(f["geometry"]["type"] == "Point" for f in corners)
+    assert all(f["properties"]["excess_deg"] > 0 for f in corners)

@@ -234,8 +234,9 @@ def cover(
     sharp = getattr(m, "sharp_corners", 0)
     if sharp:
         con.print(
-            f"  [yellow]warning[/]: {sharp} transit corner(s) where no manoeuvre of radius "
-            f"{machine.turn_radius_m:g} m fits: the route changes heading on the spot there"
+            f"  [yellow]warning[/]: {sharp} sharp corner(s) where no manoeuvre of radius "
+            f"{machine.turn_radius_m:g} m fits: the route changes heading on the spot there "
+            "(kind sharp_corner in the GeoJSON)"
         )
     for path in (output, csv_path, plot):
         if path is not None:

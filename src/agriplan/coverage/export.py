@@ -11,6 +11,7 @@ import numpy as np
 import shapely
 from pyproj import CRS
 
+from agriplan.coverage.drivable import sharp_corners
 from agriplan.coverage.types import CoveragePlan, SegmentKind
 from agriplan.errors import InvalidInputError
 
@@ -24,7 +25,9 @@ def plan_features(plan: CoveragePlan) -> list[tuple[Any, dict[str, Any]]]:
 
     ``kind`` is ``headland`` (T-area polygons), ``track`` (tracks to work, with ``index``,
     ``role`` and ``area``) or ``segment`` (the route, with ``type`` work/turn/transit,
-    ``order`` from 0, ``tool_on``, ``reverse``, ``label``, ``length_m`` and headings in degrees).
+    ``order`` from 0, ``tool_on``, ``reverse``, ``label``, ``length_m`` and headings in degrees)
+    or ``sharp_corner`` (a point where the route turns faster than the turning radius allows,
+    with ``excess_deg``, the heading change beyond it: :mod:`agriplan.coverage.drivable`).
     """
     feats: list[tuple[Any, dict[str, Any]]] = []
     for i, poly in enumerate(plan.headlands):
@@ -59,6 +62,13 @@ def plan_features(plan: CoveragePlan) -> list[tuple[Any, dict[str, Any]]]:
                     "start_heading_deg": round(math.degrees(s.start_heading) % 360.0, 3),
                     "end_heading_deg": round(math.degrees(s.end_heading) % 360.0, 3),
                 },
+            )
+        )
+    for x, y, excess in sharp_corners(plan.segments, plan.machine.turn_radius_m):
+        feats.append(
+            (
+                shapely.Point(x, y),
+                {"kind": "sharp_corner", "excess_deg": round(math.degrees(excess), 1)},
             )
         )
     return feats
