@@ -24,6 +24,7 @@ import shapely.errors
 from shapely.geometry import LinearRing, LineString, MultiPolygon, Polygon
 from shapely.geometry.polygon import orient
 
+from agriplan.coverage.drivable import DRIVE_TOLERANCE_M
 from agriplan.machine import Machine
 
 __all__ = [
@@ -160,6 +161,12 @@ def _pass_rings(cell: Polygon, width: float, radius: float, passes: int) -> list
     return rings
 
 
+def _cut_angle(radius: float) -> float:
+    """Heading change a machine of turning radius ``radius`` drives by cutting the corner by
+    :data:`~agriplan.coverage.drivable.DRIVE_TOLERANCE_M`."""
+    return 2.0 * math.acos(radius / (radius + DRIVE_TOLERANCE_M))
+
+
 def _rounded(core: Polygon, radius: float) -> Polygon:
     """``core`` grown by ``radius`` (convex corners rounded) with its concave corners rounded
     to ``radius`` from inside: the outside, with a disc of that radius through each concave
@@ -174,7 +181,8 @@ def _rounded(core: Polygon, radius: float) -> Polygon:
     cross = d_in[:, 0] * d_out[:, 1] - d_in[:, 1] * d_out[:, 0]
     dot = (d_in * d_out).sum(axis=1)
     turn = np.arctan2(cross, dot)  # negative: a right turn, a concave corner of a CCW ring
-    concave = np.nonzero(turn < -math.radians(1.0))[0]
+    # a kink the machine drives by cutting it within the guidance tolerance needs no disc
+    concave = np.nonzero(turn < -0.5 * _cut_angle(radius))[0]
     if len(concave) == 0:
         return grown
     u_in = d_in[concave] / np.hypot(*d_in[concave].T)[:, None]
@@ -186,8 +194,8 @@ def _rounded(core: Polygon, radius: float) -> Polygon:
     discs = shapely.buffer(shapely.points(centres), radius, quad_segs=_ROUNDING_RESOLUTION)
     frame = shapely.box(*grown.buffer(3 * radius).bounds)
     outside = shapely.union_all([frame.difference(grown), *discs], grid_size=_GRID_M)
-    closed = outside.buffer(radius, quad_segs=_ROUNDING_RESOLUTION).buffer(
-        -radius, quad_segs=_ROUNDING_RESOLUTION
+    closed = outside.buffer(radius, quad_segs=_RING_RESOLUTION).buffer(
+        -radius, quad_segs=_RING_RESOLUTION
     )
     rounded = largest_polygon(_overlay(shapely.difference, frame, closed))
     if rounded.is_empty:
