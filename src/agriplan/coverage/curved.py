@@ -262,7 +262,7 @@ def plan_curved_cell(
             curve, ok = (
                 connect(pose, goal, r, machine.can_reverse, fits) if adjacent else (None, False)
             )
-            if ok:
+            if ok and curve is not None:
                 segs = _curve_segments(curve, SegmentKind.TURN, step)
                 segs = _chain(segs, pose, goal) if segs else segs
             else:

@@ -45,7 +45,9 @@ from agriplan.coverage.cell_order import order_cells
 from agriplan.coverage.cells import Decomposition, decompose, polygons_of, split_concave
 from agriplan.coverage.curved import find_smooth_border, plan_cost, plan_curved_cell
 from agriplan.coverage.metrics import compute_metrics
+from agriplan.coverage.route import sample_curve
 from agriplan.coverage.transit import TransitGraph, shortest_transit, transit_graph
+from agriplan.coverage.turns.curve import Curve
 from agriplan.coverage.types import (
     CellPlan,
     CoverageMetrics,
@@ -219,30 +221,9 @@ def reverse_segments(segments: Sequence[Segment]) -> tuple[Segment, ...]:
     return tuple(out)
 
 
-def _curve_segments(curve: object, kind: SegmentKind, step: float) -> list[Segment]:
-    from agriplan.coverage.turns.curve import advance, sample_primitives
-
-    pose = curve.start  # type: ignore[attr-defined]
-    radius = curve.radius_m  # type: ignore[attr-defined]
-    out = []
-    for rev, prims in curve.pieces():  # type: ignore[attr-defined]
-        pts = sample_primitives(pose, prims, radius, step)
-        for steer, length in prims:
-            pose = advance(pose, steer, length, radius)
-        if len(pts) >= 2:
-            out.append(
-                Segment(
-                    kind,
-                    LineString(pts[:, :2]),
-                    float(pts[0, 2]),
-                    float(pts[-1, 2]),
-                    False,
-                    rev,
-                    None,
-                    curve.label,  # type: ignore[attr-defined]
-                )
-            )
-    return out
+def _curve_segments(curve: Curve, kind: SegmentKind, step: float) -> list[Segment]:
+    """A manoeuvre sampled into segments that end at its own end pose."""
+    return sample_curve(curve, curve.end, kind, curve.label, step)
 
 
 def _headings(line: LineString) -> tuple[float, float]:

@@ -62,9 +62,11 @@ def _work_segment(line: LineString, track: int) -> Segment:
     return Segment(SegmentKind.WORK, line, h0, h1, True, False, track, "")
 
 
-def _curve_segments(
+def sample_curve(
     curve: Curve, goal: Pose, kind: SegmentKind, label: str, step: float
 ) -> list[Segment]:
+    """A manoeuvre sampled every ``step`` metres into segments, one per driving direction,
+    the last ending exactly at ``goal``."""
     out: list[Segment] = []
     pose = curve.start
     from agriplan.coverage.turns.curve import advance, sample_primitives
@@ -188,8 +190,8 @@ class RouteBuilder:
             if pair is not None:
                 first, second = pair
                 label = "via" + (f"/{tag}" if tag else "")
-                self.segments.extend(_curve_segments(first, second.start, kind, label, self.step))
-                self.segments.extend(_curve_segments(second, goal, kind, label, self.step))
+                self.segments.extend(sample_curve(first, second.start, kind, label, self.step))
+                self.segments.extend(sample_curve(second, goal, kind, label, self.step))
                 self.pose = goal
                 return True
         if not ok:
@@ -197,7 +199,7 @@ class RouteBuilder:
                 self.memo.least[key] = self._least_outside(p, goal)
             curve = self.memo.least[key]
         label = curve.label + (f"/{tag}" if tag else "")
-        self.segments.extend(_curve_segments(curve, goal, kind, label, self.step))
+        self.segments.extend(sample_curve(curve, goal, kind, label, self.step))
         self.pose = goal
         return ok
 
@@ -314,7 +316,7 @@ class RouteBuilder:
                 turn = fill.turns[k - 1]
                 goal = _start_pose(piece)
                 self.segments.extend(
-                    _curve_segments(turn, goal, SegmentKind.TURN, turn.label, self.step)
+                    sample_curve(turn, goal, SegmentKind.TURN, turn.label, self.step)
                 )
             self.work(piece, track)
         closed = np.allclose(line.coords[0], line.coords[-1]) and line.length > 0
@@ -339,7 +341,7 @@ class RouteBuilder:
         label = "along-headland" + (f"/{tag}" if tag else "")
         self.segments.append(Segment(SegmentKind.TRANSIT, piece, h0, h1, False, False, None, label))
         self.segments.extend(
-            _curve_segments(curve, goal, kind, curve.label + (f"/{tag}" if tag else ""), self.step)
+            sample_curve(curve, goal, kind, curve.label + (f"/{tag}" if tag else ""), self.step)
         )
         self.pose = goal
         self.last_ring = None
