@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -81,3 +82,57 @@ def test_every_dubins_and_reeds_shepp_manoeuvre_is_drivable(
     step = max(0.05, min(0.5, 0.25 * radius))
     segs = _curve_segments(curve, SegmentKind.TURN, step)
     assert sharp_corners(segs, radius) == []
+
+
+def _work(xy: list[tuple[float, float]], heading: float, track: int) -> Segment:
+    return Segment(SegmentKind.WORK, LineString(xy), heading, heading, True, False, track, "")
+
+
+def _route_into_a_wall(region_x_max: float) -> tuple[list[Segment], object]:
+    from shapely.geometry import box
+
+    from agriplan.coverage.multicell import _transit
+    from agriplan.coverage.transit import transit_graph
+    from agriplan.machine import Machine
+
+    # two tracks 3 m apart worked right up to x = 50; the region ends 2 m beyond: no turn of
+    # R = 5 m fits there, the transit between them turns on the spot
+    region = box(-20, -12, region_x_max, 15)
+    tg = transit_graph(region, 1.5)
+    machine = Machine(3.0, 5.0)
+    out, back = _work([(0, 0), (50, 0)], 0.0, 0), _work([(50, 3), (0, 3)], math.pi, 1)
+    link = _transit(tg, out.end, back.start, machine, 0.5)
+    return [out, *link, back], (tg, machine)
+
+
+def test_make_drivable_gives_up_a_little_work_for_a_turn_that_fits() -> None:
+    from agriplan.coverage.multicell import MAX_TRIM_M, make_drivable
+
+    route, (tg, machine) = _route_into_a_wall(52.0)
+    assert sharp_corners(route, 5.0)  # as planned: a heading jump against the wall
+    fixed = make_drivable(route, tg, machine, 0.5)
+    assert sharp_corners(fixed, 5.0) == []
+    work = [s for s in fixed if s.kind is SegmentKind.WORK]
+    assert [s.track for s in work] == [0, 1]
+    given_up = 100.0 - sum(s.length_m for s in work)
+    assert 0 < given_up <= 2 * MAX_TRIM_M
+    assert math.dist(fixed[0].geometry.coords[0], (0, 0)) < 1e-9
+    assert math.dist(fixed[-1].geometry.coords[-1], (0, 3)) < 1e-9
+    for a, b in itertools.pairwise(fixed):
+        assert math.dist(a.geometry.coords[-1], b.geometry.coords[0]) < 1e-6
+    assert all(
+        tg.clear.buffer(1e-6).covers(s.geometry) for s in fixed if s.kind is not SegmentKind.WORK
+    )
+
+
+def test_make_drivable_leaves_a_route_it_cannot_mend() -> None:
+    from shapely.geometry import box
+
+    from agriplan.coverage.multicell import make_drivable
+    from agriplan.coverage.transit import transit_graph
+
+    route, (_, machine) = _route_into_a_wall(52.0)
+    # the same tracks in a corridor too narrow for any turn along its whole length
+    narrow = transit_graph(box(-20, -1.5, 52, 4.5), 1.5)
+    fixed = make_drivable(route, narrow, machine, 0.5)
+    assert [s.geometry.length for s in fixed if s.kind is SegmentKind.WORK] == [50.0, 50.0]

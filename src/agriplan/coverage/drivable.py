@@ -26,7 +26,7 @@ from numba import njit
 
 from agriplan.coverage.types import Segment
 
-__all__ = ["DRIVE_TOLERANCE_M", "sharp_corners"]
+__all__ = ["DRIVE_TOLERANCE_M", "sharp_corner_segments", "sharp_corners"]
 
 DRIVE_TOLERANCE_M = 0.05
 """Largest distance by which driving a corner with the turning radius may pass beside it, metres."""
@@ -47,11 +47,11 @@ def _thinned(xy: np.ndarray) -> np.ndarray:
 
 def _facing_pieces(
     segments: Sequence[Segment], longest_m: float
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Start point, facing heading and length of every polyline piece of the path, in order,
-    pieces longer than ``longest_m`` cut into equal parts."""
-    starts, heads, lengths = [], [], []
-    for seg in segments:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Start point, facing heading, length and segment index of every polyline piece of the
+    path, in order, pieces longer than ``longest_m`` cut into equal parts."""
+    starts, heads, lengths, owners = [], [], [], []
+    for i, seg in enumerate(segments):
         xy = _thinned(np.asarray(seg.geometry.coords)[:, :2])
         if len(xy) < 2:
             continue
@@ -64,9 +64,15 @@ def _facing_pieces(
         h = np.arctan2(d[:, 1], d[:, 0]) + (math.pi if seg.reverse else 0.0)
         heads.append(np.repeat(h, parts))
         lengths.append(np.repeat(n / parts, parts))
+        owners.append(np.full(int(parts.sum()), i))
     if not heads:
-        return np.zeros((0, 2)), np.zeros(0), np.zeros(0)
-    return np.concatenate(starts), np.concatenate(heads), np.concatenate(lengths)
+        return np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros(0, dtype=int)
+    return (
+        np.concatenate(starts),
+        np.concatenate(heads),
+        np.concatenate(lengths),
+        np.concatenate(owners),
+    )
 
 
 def sharp_corners(
@@ -83,9 +89,23 @@ def sharp_corners(
     tolerance_m : float
         Distance by which a corner may be cut.
     """
+    return [(x, y, e) for x, y, e, _, _ in _corners(segments, turn_radius_m, tolerance_m)]
+
+
+def sharp_corner_segments(
+    segments: Sequence[Segment], turn_radius_m: float, tolerance_m: float = DRIVE_TOLERANCE_M
+) -> list[tuple[int, int]]:
+    """For each sharp corner, the indices of the segments before and after its vertex (the
+    same index for a corner inside one segment)."""
+    return [(a, b) for _, _, _, a, b in _corners(segments, turn_radius_m, tolerance_m)]
+
+
+def _corners(
+    segments: Sequence[Segment], turn_radius_m: float, tolerance_m: float
+) -> list[tuple[float, float, float, int, int]]:
     if turn_radius_m <= 0:
         return []
-    starts, heads, lengths = _facing_pieces(segments, 0.1 * turn_radius_m)
+    starts, heads, lengths, owners = _facing_pieces(segments, 0.1 * turn_radius_m)
     if len(heads) < 2:
         return []
     turn = np.remainder(np.diff(heads) + math.pi, 2 * math.pi) - math.pi
@@ -93,15 +113,14 @@ def sharp_corners(
     cut = 2.0 * math.acos(turn_radius_m / (turn_radius_m + tolerance_m))
     found = sorted(_excess_scan(turn, allowed, cut) + _excess_scan(-turn, allowed, cut))
     along = np.concatenate([[0.0], np.cumsum(lengths)])
-    out: list[tuple[float, float, float]] = []
+    out: list[tuple[float, float, float, int, int]] = []
     last_at = -math.inf
     for k, excess in found:
         if along[k + 1] - last_at < turn_radius_m and out:
-            x, y, before = out[-1]
-            out[-1] = (x, y, max(before, excess))
+            out[-1] = (*out[-1][:2], max(out[-1][2], excess), *out[-1][3:])
         else:
             x, y = starts[k + 1]
-            out.append((float(x), float(y), float(excess)))
+            out.append((float(x), float(y), float(excess), int(owners[k]), int(owners[k + 1])))
         last_at = along[k + 1]
     return out
 

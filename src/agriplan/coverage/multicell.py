@@ -76,6 +76,7 @@ __all__ = [
     "PlanCheck",
     "UnsafePlanError",
     "check_plan",
+    "make_drivable",
     "plan_multicell",
     "reverse_segments",
 ]
@@ -103,6 +104,8 @@ GOOD_CELL_COVERAGE = 0.97
 MAX_UNREACHABLE_SHARE = 0.05
 """Cells cut off by a neck narrower than the implement are dropped (and reported as skipped) when
 they hold at most this share of the planned area; above it the field is infeasible."""
+DRIVABLE_BUDGET_S = 0.5
+"""Planning time given to driving sharp corners out of a route (:func:`make_drivable`), seconds."""
 OUTSIDE_TOLERANCE_M2_PER_HA = 0.5
 """Largest area swept outside the boundary per hectare of field, m² (sampling of arcs only)."""
 
@@ -367,6 +370,138 @@ def _chain(segs: list[Segment], a: Pose, b: Pose) -> list[Segment]:
         out.append(_start_at(s, Pose(end[0], end[1], s.start_heading)))
     out[-1] = _end_at(out[-1], b)
     return out
+
+
+def make_drivable(
+    segments: Sequence[Segment],
+    tg: TransitGraph,
+    machine: Machine,
+    step: float,
+    budget_s: float = math.inf,
+) -> list[Segment]:
+    """The route with the sharp corners of its manoeuvres and transits driven out where that
+    can be done by working a little less.
+
+    Each run of non-work segments holding a sharp corner (:mod:`agriplan.coverage.drivable`:
+    where no manoeuvre of the turning radius fits) is driven again with the tool lifted
+    earlier on the work before it and/or lowered later on the work after it, as little as
+    gives a drivable connection (:func:`_drivable_run`); where none does, the run stays as it
+    was (and is counted in the metrics), and so do the runs not reached within ``budget_s``
+    seconds. Kinks inside work segments are left as they are.
+    """
+    from agriplan.coverage.drivable import sharp_corner_segments
+
+    deadline = time.perf_counter() + budget_s
+    r = machine.turn_radius_m
+    out = list(segments)
+    runs = set()
+    for a, b in sharp_corner_segments(out, r):
+        i = a if out[a].kind is not SegmentKind.WORK else b
+        if out[i].kind is SegmentKind.WORK:
+            continue
+        lo, hi = i, i
+        while lo > 0 and out[lo - 1].kind is not SegmentKind.WORK:
+            lo -= 1
+        while hi + 1 < len(out) and out[hi + 1].kind is not SegmentKind.WORK:
+            hi += 1
+        runs.add((lo, hi))
+    for lo, hi in sorted(runs, reverse=True):  # from the end: earlier indices stay valid
+        before = out[lo - 1] if lo > 0 else None
+        after = out[hi + 1] if hi + 1 < len(out) else None
+        fix = _drivable_run(before, after, out[lo : hi + 1], tg, machine, step, deadline)
+        if fix is not None:
+            out[lo - (before is not None) : hi + 1 + (after is not None)] = fix
+    return out
+
+
+MAX_TRIM_M = 40.0
+"""Most work given up at each end of a connection to make it drivable, metres."""
+TRIM_STEPS = 5
+"""Bisection steps of the trim length (to MAX_TRIM_M / 2**5 = 1.25 m)."""
+MIN_WORK_M = 1.0
+"""Shortest work segment a trim may leave, metres."""
+_TRIM_SHARES = ((1.0, 1.0), (0.0, 1.0), (1.0, 0.0))
+
+
+def _drivable_run(
+    before: Segment | None,
+    after: Segment | None,
+    run: Sequence[Segment],
+    tg: TransitGraph,
+    machine: Machine,
+    step: float,
+    deadline: float,
+) -> list[Segment] | None:
+    """``before``, a drivable connection, ``after``: trimmed as little as it takes.
+
+    Both ends, then only the work after, then only the work before, are trimmed by a length
+    found by bisection up to :data:`MAX_TRIM_M`; the way that gives up the least work wins.
+    None when no trim makes the connection drivable or the deadline (a
+    :func:`time.perf_counter` time) passed.
+    """
+    from agriplan.coverage.drivable import sharp_corners
+
+    r = machine.turn_radius_m
+
+    def attempt(cut_before: float, cut_after: float) -> list[Segment] | None:
+        head = _trimmed(before, 0.0, cut_before) if before is not None else None
+        tail = _trimmed(after, cut_after, 0.0) if after is not None else None
+        if (before is not None and head is None) or (after is not None and tail is None):
+            return None
+        a = head.end if head is not None else run[0].start
+        b = tail.start if tail is not None else run[-1].end
+        ends = [s for s in (head, *_transit(tg, a, b, machine, step), tail) if s is not None]
+        # the connection and the last and first R of the work either side
+        near = [_trimmed(ends[0], max(0.0, ends[0].length_m - r), 0.0) or ends[0], *ends[1:]]
+        near[-1] = _trimmed(near[-1], 0.0, max(0.0, near[-1].length_m - r)) or near[-1]
+        return None if sharp_corners(near, r) else ends
+
+    best: tuple[float, list[Segment]] | None = None
+    for share_before, share_after in _TRIM_SHARES:
+        if (share_before and before is None) or (share_after and after is None):
+            continue
+        room = [
+            seg.length_m - MIN_WORK_M
+            for seg, share in ((before, share_before), (after, share_after))
+            if seg is not None and share
+        ]
+        lo, hi = 0.0, min(MAX_TRIM_M, *room)
+        if hi <= 0:
+            continue
+        found = None
+        for k in range(TRIM_STEPS + 1):
+            if time.perf_counter() > deadline:
+                return best[1] if best else None
+            d = hi if k == 0 else 0.5 * (lo + hi)
+            got = attempt(share_before * d, share_after * d)
+            if got is not None:
+                found, hi = got, d
+            elif k == 0:
+                break
+            else:
+                lo = d
+        lost = (share_before + share_after) * hi
+        if found is not None and (best is None or lost < best[0]):
+            best = (lost, found)
+    return best[1] if best else None
+
+
+def _trimmed(seg: Segment, from_start_m: float, from_end_m: float) -> Segment | None:
+    """``seg`` without its first and last metres (None when under :data:`MIN_WORK_M` is left)."""
+    length = seg.length_m
+    if not (from_start_m or from_end_m):
+        return seg
+    if length - from_start_m - from_end_m < MIN_WORK_M:
+        return None
+    line = ops.substring(seg.geometry, from_start_m, length - from_end_m)
+    h0, h1 = _headings(line)
+    turn = math.pi if seg.reverse else 0.0
+    return replace(
+        seg,
+        geometry=line,
+        start_heading=h0 + turn if from_start_m else seg.start_heading,
+        end_heading=h1 + turn if from_end_m else seg.end_heading,
+    )
 
 
 def _violates(segs: Sequence[Segment], workable: BaseGeometry, half: float) -> bool:
@@ -988,6 +1123,7 @@ def plan_multicell(
             chosen, segments, counts, cells_strategy = c_chosen, c_segments, c_counts, "curved"
     repaired = int(counts.get("repaired", 0))
     skipped = float(counts.get("skipped", 0.0))
+    segments = make_drivable(segments, tg, machine, step, budget_s=DRIVABLE_BUDGET_S)
 
     check = check_plan(field, machine, segments)
     problems = check.problems(field)
