@@ -136,3 +136,29 @@ def test_make_drivable_leaves_a_route_it_cannot_mend() -> None:
     narrow = transit_graph(box(-20, -1.5, 52, 4.5), 1.5)
     fixed = make_drivable(route, narrow, machine, 0.5)
     assert [s.geometry.length for s in fixed if s.kind is SegmentKind.WORK] == [50.0, 50.0]
+
+
+def test_a_narrow_neck_planned_across_is_planned_lengthwise_instead() -> None:
+    from shapely.geometry import box
+
+    from agriplan.coverage import multicell as mc
+    from agriplan.coverage.transit import transit_graph
+    from agriplan.coverage.types import CoverageOptions
+    from agriplan.machine import Machine
+
+    # a 10 m neck between two wide parts: 10 m tracks across it leave no room for any turn of
+    # R = 5 m; worked lengthwise it turns in the wide parts at both ends
+    machine = Machine(3.0, 5.0)
+    region = box(0, -50, 100, 0).union(box(45, 0, 55, 60)).union(box(0, 60, 100, 110))
+    neck = box(45, 0, 55, 60)
+    tg = transit_graph(region, 1.5)
+    across = mc._plan_once(neck, 0.0, machine, CoverageOptions(), region)
+    assert across is not None and mc._leaves(across, region, 3.0)
+    repaired = mc._repair(across, tg, region, machine, 0.5)[0]
+    assert sharp_corners(mc.make_drivable(repaired.segments, tg, machine, 0.5), 5.0)
+    chosen = mc._fewest_sharp(
+        neck, across, None, machine, CoverageOptions(), region, tg, region, 0.5
+    )
+    assert sharp_corners(chosen.segments, 5.0) == []
+    assert abs(math.cos(chosen.angle_rad)) < 1e-6  # along the neck
+    assert mc._covered([chosen], neck, 3.0) > 0.95 * neck.area

@@ -104,6 +104,9 @@ GOOD_CELL_COVERAGE = 0.97
 MAX_UNREACHABLE_SHARE = 0.05
 """Cells cut off by a neck narrower than the implement are dropped (and reported as skipped) when
 they hold at most this share of the planned area; above it the field is infeasible."""
+SHARP_TRADE_SHARE = 0.8
+"""A cell plan with fewer sharp corners replaces one with more only when it works at least
+this share of the other's area."""
 DRIVABLE_BUDGET_S = 0.5
 """Planning time given to driving sharp corners out of a route (:func:`make_drivable`), seconds."""
 OUTSIDE_TOLERANCE_M2_PER_HA = 0.5
@@ -712,6 +715,57 @@ def _plan_cell_robust(
     return best[1]
 
 
+def _fewest_sharp(
+    cell: Polygon,
+    first: CellPlan,
+    fixed: float | None,
+    machine: Machine,
+    options: CoverageOptions,
+    region: Polygon,
+    tg: TransitGraph,
+    workable: BaseGeometry,
+    step: float,
+) -> CellPlan:
+    """A cell plan whose manoeuvres do not all fit, made drivable, and the same cell planned in
+    plan_cell's own direction and along the cell's long axis (a narrow strip worked lengthwise
+    turns at its ends): the plan with the fewest sharp corners once its misfit manoeuvres are
+    replaced and driven out (:func:`make_drivable`) wins, then the one working most of the
+    cell; one working under :data:`SHARP_TRADE_SHARE` of the first's area does not compete."""
+    from agriplan.coverage.drivable import sharp_corners
+
+    w, r = machine.width_m, machine.turn_radius_m
+    if not _leaves(first, region, w):
+        return first
+
+    def drivable(cp: CellPlan) -> tuple[int, float, CellPlan]:
+        cp = _repair(cp, tg, workable, machine, step)[0]
+        cp = replace(cp, segments=tuple(make_drivable(cp.segments, tg, machine, step)))
+        return len(sharp_corners(cp.segments, r)), _covered([cp], cell, w), cp
+
+    best = drivable(first)
+    if best[0] == 0 or fixed is not None:
+        return best[2]
+    floor = SHARP_TRADE_SHARE * best[1]
+    for angle in (None, _long_axis(cell)):
+        cp = _plan_once(cell, angle, machine, options, region)
+        if cp is None:
+            continue
+        got = drivable(cp)
+        if got[1] >= floor and (got[0], -got[1]) < (best[0], -best[1]):
+            best = got
+        if best[0] == 0:
+            break
+    return best[2]
+
+
+def _long_axis(cell: Polygon) -> float:
+    """Direction of the longer side of the cell's minimum rotated rectangle, radians."""
+    xy = np.asarray(cell.minimum_rotated_rectangle.exterior.coords)
+    d = np.diff(xy[:3], axis=0)
+    k = int(np.argmax(np.hypot(d[:, 0], d[:, 1])))
+    return math.atan2(d[k, 1], d[k, 0])
+
+
 def _leaves(cp: CellPlan, region: Polygon, width_m: float) -> bool:
     """Whether a manoeuvre of ``cp`` sweeps outside ``region`` (it did not fit)."""
     moves = [s for s in cp.segments if s.kind is not SegmentKind.WORK]
@@ -829,6 +883,13 @@ def _straight_route(
             deadline=deadline,
             first=per_cell[k],
         )
+    for k, (cell, got) in enumerate(zip(deco.cells, per_cell, strict=True)):
+        if len(got) == 1 and time.perf_counter() < deadline:
+            per_cell[k] = [
+                _fewest_sharp(
+                    cell, got[0], fixed, machine, options, drive_region, tg, workable, step
+                )
+            ]
     for cell, got in zip(deco.cells, per_cell, strict=True):
         if not got:
             skipped += cell.area
