@@ -42,7 +42,7 @@ EntryLike: TypeAlias = Pose | tuple[float, float] | Polygon | None
 """An entry or exit: a pose, a point (x, y) or an area (I-area / O-area), planning CRS."""
 
 _JOIN_TOL = 1e-6
-_VIA_TRIES = 6
+_VIA_TRIES = 3
 _CLEAR_TOL_M = 0.01
 """Slack on the implement's clearance from the boundary (chords of rounded passes), metres."""
 
