@@ -43,8 +43,8 @@ SIDE_TOLERANCE = 0.05
 _RING_RESOLUTION = 8
 _GRID_M = 1e-6  # snap grid of overlays, metres
 _ZIGZAG_M = 0.05  # pieces of a rounded pass shorter than this are merged, metres
-_ROUNDING_RESOLUTION = 16  # finer than the rings: the closing must not cut into the offset
-_INSIDE_M = 0.02  # how far inside the disc that rounds a concave corner the corner lies, metres
+_INSIDE_M = 0.005  # how far inside the disc rounding a concave corner the corner lies, beyond
+# the depth by which the disc's polygon cuts inside its circle, metres
 
 
 @dataclass(frozen=True)
@@ -190,8 +190,9 @@ def _rounded(core: Polygon, radius: float) -> Polygon:
     # the bisector pointing out of the polygon: between the right normals of both edges
     normal = np.column_stack([u_in[:, 1] + u_out[:, 1], -(u_in[:, 0] + u_out[:, 0])])
     normal /= np.hypot(*normal.T)[:, None]
-    centres = xy[concave] + (radius - _INSIDE_M) * normal
-    discs = shapely.buffer(shapely.points(centres), radius, quad_segs=_ROUNDING_RESOLUTION)
+    sagitta = radius * (1.0 - math.cos(math.pi / (4 * _RING_RESOLUTION)))
+    centres = xy[concave] + (radius - sagitta - _INSIDE_M) * normal
+    discs = shapely.buffer(shapely.points(centres), radius, quad_segs=_RING_RESOLUTION)
     frame = shapely.box(*grown.buffer(3 * radius).bounds)
     outside = shapely.union_all([frame.difference(grown), *discs], grid_size=_GRID_M)
     closed = outside.buffer(radius, quad_segs=_RING_RESOLUTION).buffer(
