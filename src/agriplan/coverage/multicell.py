@@ -44,6 +44,7 @@ from shapely.geometry.base import BaseGeometry
 from agriplan.coverage.cell_order import order_cells
 from agriplan.coverage.cells import Decomposition, decompose, polygons_of, split_concave
 from agriplan.coverage.curved import find_smooth_border, plan_cost, plan_curved_cell
+from agriplan.coverage.drivable import sharp_corner_segments, sharp_corners
 from agriplan.coverage.metrics import compute_metrics
 from agriplan.coverage.route import sample_curve
 from agriplan.coverage.transit import TransitGraph, shortest_transit, transit_graph
@@ -392,8 +393,6 @@ def make_drivable(
     was (and is counted in the metrics), and so do the runs not reached within ``budget_s``
     seconds. Kinks inside work segments are left as they are.
     """
-    from agriplan.coverage.drivable import sharp_corner_segments
-
     deadline = time.perf_counter() + budget_s
     r = machine.turn_radius_m
     out = list(segments)
@@ -442,8 +441,6 @@ def _drivable_run(
     None when no trim makes the connection drivable or the deadline (a
     :func:`time.perf_counter` time) passed.
     """
-    from agriplan.coverage.drivable import sharp_corners
-
     r = machine.turn_radius_m
 
     def attempt(cut_before: float, cut_after: float) -> list[Segment] | None:
@@ -731,15 +728,16 @@ def _fewest_sharp(
     turns at its ends): the plan with the fewest sharp corners once its misfit manoeuvres are
     replaced and driven out (:func:`make_drivable`) wins, then the one working most of the
     cell; one working under :data:`SHARP_TRADE_SHARE` of the first's area does not compete."""
-    from agriplan.coverage.drivable import sharp_corners
-
     w, r = machine.width_m, machine.turn_radius_m
     if not _leaves(first, region, w):
         return first
 
     def drivable(cp: CellPlan) -> tuple[int, float, CellPlan]:
         cp = _repair(cp, tg, workable, machine, step)[0]
-        cp = replace(cp, segments=tuple(make_drivable(cp.segments, tg, machine, step)))
+        drivable_segments = make_drivable(
+            cp.segments, tg, machine, step, budget_s=DRIVABLE_BUDGET_S
+        )
+        cp = replace(cp, segments=tuple(drivable_segments))
         return len(sharp_corners(cp.segments, r)), _covered([cp], cell, w), cp
 
     best = drivable(first)
