@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 from shapely.geometry import MultiPoint, Point, Polygon, box
 
 from agriplan.coverage import CoverageOptions, plan_cell, plan_coverage
+from agriplan.coverage.drivable import sharp_corners
 from agriplan.coverage.types import ABLine, SegmentKind, TrackRole
 from agriplan.errors import InfeasiblePlanError, InvalidFieldError, InvalidInputError
 from agriplan.geo.field import Field
@@ -80,6 +81,7 @@ def test_random_fields_are_covered_safely(seed: int, bend: float, reverse: bool)
     assert_tracks_once(plan)
     assert_path_continuous(plan.segments)
     assert_curvature(plan)
+    assert sharp_corners(plan.segments, machine.turn_radius_m) == []  # work passes too
     m = plan.metrics
     assert m.coverage_ratio == pytest.approx(m.covered_area_m2 / m.field_area_m2)
     assert m.total_length_m == pytest.approx(m.working_length_m + m.nonworking_length_m)
