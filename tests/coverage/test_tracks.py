@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
+import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry import Polygon, box
@@ -41,6 +44,27 @@ def test_tracks_stay_inside_the_cell() -> None:
     assert lay.single_piece
     for line in lay.lines:
         assert line.buffer(1.5, cap_style="flat").difference(cell).area < 1e-6
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.floats(40.0, 120.0),
+    st.floats(8.0, 20.0),
+    st.floats(0.3, 4.0),
+    st.sampled_from(list(Remainder)),
+)
+def test_a_side_oblique_to_the_tracks_loses_only_its_wedge(
+    length: float, height: float, tilt_deg: float, rem: Remainder
+) -> None:
+    # the lower side rises by dy along the tracks: what no strip inside the cell can cover is
+    # the wedge under its high end (0.5 * length * dy), plus a quarter width of a moved track
+    dy = length * math.tan(math.radians(tilt_deg))
+    cell = Polygon([(0, 0), (length, dy), (length, height), (0, height)])
+    lay = layout_tracks(cell, cell, 3.0, rem)
+    strips = shapely.union_all([line.buffer(1.5, cap_style="flat") for line in lay.lines])
+    assert strips.difference(cell).area < 1e-6
+    wedge = 0.5 * length * dy
+    assert cell.difference(strips).area <= wedge + 0.25 * 3.0 * length + 1e-6
 
 
 def test_one_piece_check() -> None:

@@ -113,14 +113,56 @@ def layout_tracks(
     arr = np.array(spans)
     rects = shapely.box(arr[:, 1], arr[:, 0] - half, arr[:, 2], arr[:, 0] + half)
     outside = shapely.area(shapely.difference(rects, cell))
-    for (y, a, b), out in zip(spans, outside, strict=True):
+    last = len(spans) - 1
+    for k, ((y, a, b), out) in enumerate(zip(spans, outside, strict=True)):
         if out > 1e-6 * half * (b - a + 1):
+            span = (a, b)
             a, b = _inside_extent(cell, a, b, y, half)
+            if (
+                anchor is None
+                and k in (0, last)
+                and last > 0
+                and b - a < KEEP_SHARE * (span[1] - span[0])
+            ):
+                y, a, b = _moved_inward(w_area, cell, y, a, b, half, 1.0 if k == 0 else -1.0)
         if b - a <= 1e-6:
             continue
         lines.append(LineString([(a, y), (b, y)]))
         offsets.append(y)
     return TrackLayout(tuple(lines), tuple(offsets), single)
+
+
+KEEP_SHARE = 0.9
+"""An outermost track kept inside the cell over less than this share of its strip is moved
+inwards (a side slightly oblique to the tracks would otherwise cut it short or drop it)."""
+_INWARD_STEPS = (0.25, 0.5, 0.75)
+
+
+def _moved_inward(
+    w_area: Polygon, cell: Polygon, y: float, a: float, b: float, half: float, sign: float
+) -> tuple[float, float, float]:
+    """The outermost track at ``y`` moved towards the inner tracks (``sign``) by the least
+    share of a width that keeps it inside the cell over :data:`KEEP_SHARE` of the longest
+    extent any move gives; unmoved when no move makes it longer."""
+    best = [(y, a, b)]
+    for share in _INWARD_STEPS:
+        yy = y + sign * share * 2.0 * half
+        x0, x1 = _x_range(w_area)
+        piece = shapely.intersection(shapely.box(x0, yy - half, x1, yy + half), w_area)
+        if piece.is_empty:
+            continue
+        aa, _, bb, _ = piece.bounds
+        aa, bb = _inside_extent(cell, aa, bb, yy, half)
+        best.append((yy, aa, bb))
+    longest = max(bb - aa for _, aa, bb in best)
+    if longest <= max(0.0, b - a):
+        return y, a, b
+    return next(t for t in best if t[2] - t[1] >= KEEP_SHARE * longest)
+
+
+def _x_range(poly: Polygon) -> tuple[float, float]:
+    x0, _, x1, _ = poly.bounds
+    return x0 - 1.0, x1 + 1.0
 
 
 def _inside_extent(cell: Polygon, a: float, b: float, y: float, half: float) -> tuple[float, float]:
