@@ -177,3 +177,22 @@ def test_cover_warns_of_sharp_corners_and_marks_them_in_the_geojson(tmp_path) ->
     assert len(corners) == sharp
     assert all(f["geometry"]["type"] == "Point" for f in corners)
     assert all(f["properties"]["excess_deg"] > 0 for f in corners)
+
+
+def test_cover_warns_of_a_part_it_leaves_out(tmp_path) -> None:
+    import geopandas as gpd
+    import shapely
+    from shapely.geometry import box
+
+    # a 1200 m2 part joined by a neck 2 m wide: a 3 m implement cannot pass it
+    x, y = 500_000, 6_000_000
+    parts = [box(x, y, x + 100, y + 60), box(x + 99, y + 29, x + 111, y + 31)]
+    field = shapely.union_all([*parts, box(x + 110, y + 10, x + 140, y + 50)])
+    path = tmp_path / "neck.geojson"
+    gpd.GeoDataFrame({"id": [1]}, geometry=[field], crs=32632).to_file(path)
+    res = runner.invoke(app, ["cover", str(path), "--width", "3", "--turn-radius", "5"])
+    assert res.exit_code == 0, res.output
+    text = " ".join(res.output.split())
+    left = int(text.split(" m2 left unplanned")[0].split()[-1])
+    assert 1100 <= left <= 1300
+    assert "neck narrower than the 3 m implement" in text

@@ -123,6 +123,26 @@ def test_an_obstacle_that_cuts_the_field_in_two_is_infeasible_with_advice():
         plan_multicell(field, MACHINE)
 
 
+def _behind_a_neck(side: Polygon) -> Field:
+    """A 100 m x 60 m field with ``side`` joined to it by a neck 2 m wide and 10 m long."""
+    return Field(shapely.union_all([box(0, 0, 100, 60), box(99, 29, 111, 31), side]))
+
+
+def test_a_part_behind_a_neck_narrower_than_the_implement_is_left_out_and_reported():
+    side = box(110, 10, 140, 50)  # 1200 m2 beside 6000 m2: a 3 m implement cannot pass
+    # (the smaller part is left out: the route works the part holding most of the area)
+    plan = plan_multicell(_behind_a_neck(side), MACHINE)
+    m = plan.metrics
+    assert isinstance(m, MulticellMetrics)
+    assert m.skipped_area_m2 >= 0.9 * side.area
+    on_side = sum(s.geometry.intersection(side).length for s in plan.segments)
+    assert on_side == 0.0
+    main = box(0, 0, 100, 60)
+    worked = [s.geometry for s in plan.segments if s.kind is SegmentKind.WORK]
+    swept = shapely.union_all([g.buffer(1.5, cap_style="flat") for g in worked])
+    assert swept.intersection(main).area >= 0.97 * main.area
+
+
 def test_bad_inputs_are_refused():
     with pytest.raises(InvalidInputError, match="agriplan Field"):
         plan_multicell(box(0, 0, 10, 10), MACHINE)

@@ -238,6 +238,13 @@ def cover(
             f"{machine.turn_radius_m:g} m fits: the route changes heading on the spot there "
             "(kind sharp_corner in the GeoJSON)"
         )
+    skipped = getattr(m, "skipped_area_m2", 0.0)
+    if skipped >= 1.0:
+        con.print(
+            f"  [yellow]warning[/]: {skipped:.0f} m2 left unplanned: cells with no room for a "
+            f"track, or cut off by a neck narrower than the {machine.width_m:g} m implement "
+            "(plan such a part as its own field)"
+        )
     for path in (output, csv_path, plot):
         if path is not None:
             con.print(f"  wrote {path}")

@@ -102,9 +102,6 @@ SHUTTLE_GAIN = 0.01
 when it covers this share of the cell more (it drives every track twice)."""
 GOOD_CELL_COVERAGE = 0.97
 """A cell plan covering less than this share of its cell is tried again another way."""
-MAX_UNREACHABLE_SHARE = 0.05
-"""Cells cut off by a neck narrower than the implement are dropped (and reported as skipped) when
-they hold at most this share of the planned area; above it the field is infeasible."""
 SHARP_TRADE_SHARE = 0.8
 """A cell plan with fewer sharp corners replaces one with more only when it works at least
 this share of the other's area."""
@@ -133,7 +130,8 @@ class MulticellMetrics(CoverageMetrics):
     small_obstacles : int
         Obstacles bypassed by local detours instead of cells.
     skipped_area_m2 : float
-        Area of cells too small or narrow for any track, left unplanned, m².
+        Area of cells too small or narrow for any track, or cut off from the others by a neck
+        narrower than the implement, left unplanned, m².
     repaired_manoeuvres : int
         Manoeuvres of the cell plans that left the workable area, replaced by safe transits.
     """
@@ -926,16 +924,8 @@ def _straight_route(
     keep = _reachable_ways(ways, between)
     if len(keep) < len(ways):
         dropped = {k for k, _ in ways} - {ways[i][0] for i in keep}
-        lost = sum(plans[k].cell.area for k in dropped)
-        total = sum(cp.cell.area for cp in plans)
-        if lost > MAX_UNREACHABLE_SHARE * total:
-            raise InfeasiblePlanError(
-                f"{len(dropped)} of the cells ({lost:.0f} m2) cannot be reached from the others "
-                f"keeping {0.5 * w:g} m from the boundary and the obstacles (a neck narrower than "
-                "the working width): plan the parts as separate fields, use a narrower implement, "
-                "or allow driving outside the boundary between them"
-            )
-        skipped += lost
+        # the parts cut off by a neck narrower than the implement: left out, reported as skipped
+        skipped += sum(plans[k].cell.area for k in dropped)
         ways = [ways[i] for i in keep]
         entries, exits = entries[keep], exits[keep]
         between = between[np.ix_(keep, keep)]
