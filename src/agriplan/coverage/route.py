@@ -147,17 +147,8 @@ class RouteBuilder:
     def fits(self, curve: Curve) -> bool:
         """Whether every sampled point of ``curve`` is clear of the boundary (a coarse check
         of the primitives' middles and ends first: most candidates fail there)."""
-        from agriplan.coverage.turns.curve import advance
-
-        xs: list[float] = []
-        ys: list[float] = []
-        pose = curve.start
-        for steer, length in curve.primitives:
-            mid = advance(pose, steer, 0.5 * length, curve.radius_m)
-            pose = advance(pose, steer, length, curve.radius_m)
-            xs += (mid.x, pose.x)
-            ys += (mid.y, pose.y)
-        if xs and not shapely.contains_xy(self.clear, xs, ys).all():
+        marks = curve.marks()
+        if len(marks) and not shapely.contains_xy(self.clear, marks[:, 0], marks[:, 1]).all():
             return False
         pts = curve.sample(self.check_step)
         return bool(shapely.contains_xy(self.clear, pts[:, 0], pts[:, 1]).all())

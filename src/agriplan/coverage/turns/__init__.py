@@ -39,10 +39,11 @@ GEAR_CHANGE_COST_M = 5.0
 def turn_label(curve: Curve) -> str:
     """Name a Dubins word by the manoeuvre it is (``omega`` for a 180-degree CCC)."""
     word = curve.label.split(":")[-1]
-    reversal = abs(wrap_angle(curve.end.heading - curve.start.heading - math.pi)) < 1e-6
-    if curve.label.startswith("dubins:") and reversal and word in ("RLR", "LRL"):
-        return "omega"
-    return curve.label
+    if not (curve.label.startswith("dubins:") and word in ("RLR", "LRL")):
+        return curve.label
+    r = curve.radius_m
+    turned = sum(steer * length / r for steer, length in curve.primitives if steer and r > 0)
+    return "omega" if abs(wrap_angle(turned - math.pi)) < 1e-6 else curve.label
 
 
 def candidates(start: Pose, goal: Pose, radius_m: float, can_reverse: bool) -> list[Curve]:

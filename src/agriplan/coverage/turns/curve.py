@@ -10,9 +10,11 @@ from __future__ import annotations
 import itertools
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import numpy.typing as npt
+from numba import njit
 
 from agriplan.coverage.types import Pose
 
@@ -108,32 +110,128 @@ class Curve:
 
     def sample(self, step_m: float = 0.5) -> npt.NDArray[np.float64]:
         """Points along the curve every ~``step_m`` metres: array (N, 3) of x, y, heading."""
-        return sample_primitives(self.start, self.primitives, self.radius_m, step_m)
+        steers, lengths = self._arrays
+        s = self.start
+        return _sample(
+            float(s.x),
+            float(s.y),
+            float(s.heading),
+            steers,
+            lengths,
+            float(self.radius_m),
+            float(step_m),
+        )
+
+    def marks(self) -> npt.NDArray[np.float64]:
+        """The middle and the end of every primitive: array (2 * primitives, 3) of x, y,
+        heading (a coarse check that rejects most manoeuvres that do not fit)."""
+        steers, lengths = self._arrays
+        s = self.start
+        return _marks(
+            float(s.x), float(s.y), float(s.heading), steers, lengths, float(self.radius_m)
+        )
+
+    @cached_property
+    def _arrays(self) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.float64]]:
+        steers = np.array([p[0] for p in self.primitives], dtype=np.int64)
+        lengths = np.array([p[1] for p in self.primitives], dtype=np.float64)
+        return steers, lengths
 
 
 def sample_primitives(
     start: Pose, primitives: tuple[Primitive, ...], radius: float, step_m: float
 ) -> npt.NDArray[np.float64]:
-    """Sample a chain of primitives; returns (N, 3) x, y, heading (radians)."""
-    out = [np.array([[start.x, start.y, start.heading]])]
-    pose = start
-    for steer, length in primitives:
-        if abs(length) <= 1e-12:
+    """Sample a chain of primitives; returns (N, 3) x, y, heading (radians).
+
+    Each primitive of length L is cut into ``ceil(|L| / step_m)`` equal pieces (at least one);
+    the points are its piece ends, after the start pose.
+    """
+    steers = np.array([p[0] for p in primitives], dtype=np.int64)
+    lengths = np.array([p[1] for p in primitives], dtype=np.float64)
+    return _sample(
+        float(start.x),
+        float(start.y),
+        float(start.heading),
+        steers,
+        lengths,
+        float(radius),
+        float(step_m),
+    )
+
+
+@njit(cache=True)
+def _sample(
+    x: float,
+    y: float,
+    th: float,
+    steers: npt.NDArray[np.int64],
+    lengths: npt.NDArray[np.float64],
+    radius: float,
+    step: float,
+) -> npt.NDArray[np.float64]:
+    """Compiled loop of :func:`sample_primitives` (the formulas of :func:`advance`)."""
+    counts = np.zeros(len(lengths), dtype=np.int64)
+    total = 1
+    for k in range(len(lengths)):
+        if abs(lengths[k]) > 1e-12:
+            counts[k] = max(1, math.ceil(abs(lengths[k]) / step))
+            total += counts[k]
+    out = np.empty((total, 3))
+    out[0, 0], out[0, 1], out[0, 2] = x, y, th
+    row = 1
+    for k in range(len(lengths)):
+        n = counts[k]
+        if n == 0:
             continue
-        n = max(1, math.ceil(abs(length) / step_m))
-        s = np.linspace(0.0, length, n + 1)[1:]
-        x, y, th = pose.x, pose.y, pose.heading
-        if steer == 0:
-            pts = np.column_stack([x + s * math.cos(th), y + s * math.sin(th), np.full_like(s, th)])
-        else:
-            th2 = th + steer * s / radius
-            pts = np.column_stack(
-                [
-                    x + steer * radius * (np.sin(th2) - math.sin(th)),
-                    y - steer * radius * (np.cos(th2) - math.cos(th)),
-                    th2,
-                ]
-            )
-        out.append(pts)
-        pose = advance(pose, steer, length, radius)
-    return np.vstack(out)
+        length, steer = lengths[k], steers[k]
+        turning = steer != 0 and radius > 0
+        piece = length / n
+        for i in range(1, n + 1):
+            s = length if i == n else i * piece
+            if not turning:
+                if steer != 0:  # on the spot
+                    out[row, 0], out[row, 1], out[row, 2] = x, y, th + steer * s
+                else:
+                    out[row, 0] = x + s * math.cos(th)
+                    out[row, 1] = y + s * math.sin(th)
+                    out[row, 2] = th
+            else:
+                th2 = th + steer * s / radius
+                out[row, 0] = x + steer * radius * (math.sin(th2) - math.sin(th))
+                out[row, 1] = y - steer * radius * (math.cos(th2) - math.cos(th))
+                out[row, 2] = th2
+            row += 1
+        x, y, th = out[row - 1, 0], out[row - 1, 1], out[row - 1, 2]
+    return out
+
+
+@njit(cache=True)
+def _marks(
+    x: float,
+    y: float,
+    th: float,
+    steers: npt.NDArray[np.int64],
+    lengths: npt.NDArray[np.float64],
+    radius: float,
+) -> npt.NDArray[np.float64]:
+    """Compiled: the middle and end pose of every primitive (the formulas of :func:`advance`)."""
+    out = np.empty((2 * len(lengths), 3))
+    for k in range(len(lengths)):
+        steer, length = steers[k], lengths[k]
+        for j in range(2):
+            s = 0.5 * length if j == 0 else length
+            row = 2 * k + j
+            if steer == 0 or radius <= 0:
+                if steer != 0:
+                    out[row, 0], out[row, 1], out[row, 2] = x, y, th + steer * s
+                else:
+                    out[row, 0] = x + s * math.cos(th)
+                    out[row, 1] = y + s * math.sin(th)
+                    out[row, 2] = th
+            else:
+                th2 = th + steer * s / radius
+                out[row, 0] = x + steer * radius * (math.sin(th2) - math.sin(th))
+                out[row, 1] = y - steer * radius * (math.cos(th2) - math.cos(th))
+                out[row, 2] = th2
+        x, y, th = out[2 * k + 1, 0], out[2 * k + 1, 1], out[2 * k + 1, 2]
+    return out
