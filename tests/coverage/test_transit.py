@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -154,3 +155,40 @@ def test_manoeuvres_may_reach_the_clearance_the_polyline_keeps_a_margin_from() -
     assert all(tg.clear.covers(p) and not tg.free.covers(p) for p in on_pass)
     assert not tg.clear.covers(Point(50, 1.45))  # nearer than the clearance less 1 cm
     assert tg.clear.covers(tg.free)
+
+
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(regions(), st.data())
+def test_many_to_many_lengths_match_dijkstra_on_the_whole_visibility_graph(region, data):
+    # oracle: every query point joined to the corners and query points it sees, networkx Dijkstra
+    import networkx as nx
+
+    tg = transit_graph(region, 1.5)
+    inner = tg.free.buffer(-0.5)
+    minx, miny, maxx, maxy = inner.bounds
+    pts = []
+    for _ in range(6):
+        p = Point(data.draw(st.floats(minx, maxx)), data.draw(st.floats(miny, maxy)))
+        if inner.contains(p):
+            pts.append((p.x, p.y))
+    if len(pts) < 2:
+        return
+    sources, targets = pts[: len(pts) // 2], pts[len(pts) // 2 :]
+    g = tg.graph.copy()
+    every = [
+        *(("s", k, xy) for k, xy in enumerate(sources)),
+        *(("t", k, xy) for k, xy in enumerate(targets)),
+    ]
+    for kind, k, xy in every:
+        for n, corner in enumerate(tg.nodes):
+            if tg.free.covers(LineString([xy, corner])):
+                g.add_edge((kind, k), n, weight=math.dist(xy, corner))
+    for (ka, a, pa), (kb, b, pb) in itertools.combinations(every, 2):
+        if tg.free.covers(LineString([pa, pb])):
+            g.add_edge((ka, a), (kb, b), weight=math.dist(pa, pb))
+    got = transit_lengths(tg, sources, targets)
+    for a in range(len(sources)):
+        dist = nx.single_source_dijkstra_path_length(g, ("s", a)) if ("s", a) in g else {}
+        for b in range(len(targets)):
+            want = dist.get(("t", b), math.inf)
+            assert got[a, b] == pytest.approx(want, rel=1e-9, abs=1e-9)

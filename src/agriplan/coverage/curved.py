@@ -206,8 +206,9 @@ def plan_curved_cell(
     harvest and spray, last for plough.
     """
     from agriplan.coverage.multicell import _chain, _curve_segments, _transit
+    from agriplan.coverage.route import curve_inside
     from agriplan.coverage.transit import transit_graph
-    from agriplan.coverage.turns import connect
+    from agriplan.coverage.turns import Curve, connect
 
     options = options if options is not None else CoverageOptions()
     w, r = machine.width_m, machine.turn_radius_m
@@ -232,9 +233,8 @@ def plan_curved_cell(
     shapely.prepare(clear)
     step = max(0.05, min(0.5, 0.25 * w))
 
-    def fits(curve: object) -> bool:
-        pts = curve.sample(step)  # type: ignore[attr-defined]
-        return bool(shapely.contains_xy(clear, pts[:, 0], pts[:, 1]).all())
+    def fits(curve: Curve) -> bool:
+        return curve_inside(curve, clear, step)
 
     tg = transit_graph(region, 0.5 * w)
     w_items = []

@@ -7,8 +7,8 @@ with obstacles or shapes the tracks do not cross in one piece:
    and bypassed by local side-steps (:mod:`agriplan.coverage.obstacles`);
 2. the rest of the workable area is cut into cells (:func:`agriplan.coverage.cells.decompose`);
 3. each cell is planned once by :func:`agriplan.coverage.cell_plan.plan_cell` in the direction
-   the decomposition chose (short ordering time limits); then, while the time budget
-   (``effort_s``) lasts, the cells covered below 97 % (most unworked area first) are tried in
+   the decomposition chose (short ordering time limits); then, while the time budget (most of
+   ``effort_s``) lasts, the cells covered below 97 % (most unworked area first) are tried in
    plan_cell's own direction and cut further at their concave vertices; cells too small for
    headlands are planned without them; for a machine that may reverse, a strip too narrow to
    turn in is worked in shuttles (:mod:`agriplan.coverage.shuttle`); manoeuvres of a cell plan
@@ -46,7 +46,7 @@ from agriplan.coverage.cells import Decomposition, decompose, polygons_of, split
 from agriplan.coverage.curved import find_smooth_border, plan_cost, plan_curved_cell
 from agriplan.coverage.drivable import sharp_corner_segments, sharp_corners
 from agriplan.coverage.metrics import compute_metrics
-from agriplan.coverage.route import sample_curve
+from agriplan.coverage.route import curve_inside, sample_curve
 from agriplan.coverage.transit import TransitGraph, shortest_transit, transit_graph
 from agriplan.coverage.turns.curve import Curve
 from agriplan.coverage.types import (
@@ -89,7 +89,12 @@ JOIN_TOLERANCE_M = 1e-6
 OBSTACLE_TOLERANCE_M = 1e-3
 """Largest length of path inside the obstacles a plan may have, metres (rounding only)."""
 DEFAULT_EFFORT_S = 2.0
-"""Planning time after which plan_multicell starts no further fall-backs, seconds."""
+"""Planning time plan_multicell aims at, seconds (see :data:`FALLBACK_SHARE`)."""
+FALLBACK_SHARE = 0.7
+"""Fall-backs (cells re-planned, second ways, fewer sharp corners) start only within this share
+of the planning time aimed at; the mending of sharp corners stops at :data:`MENDING_SHARE`, and
+the rest (ordering, transits, the check, the figures) completes the plan."""
+MENDING_SHARE = 0.9
 COVERAGE_MARGIN = 0.005
 """Share of the workable area by which one candidate route must cover more than another to win
 on coverage alone (below it the objective decides)."""
@@ -106,7 +111,10 @@ SHARP_TRADE_SHARE = 0.8
 """A cell plan with fewer sharp corners replaces one with more only when it works at least
 this share of the other's area."""
 DRIVABLE_BUDGET_S = 0.5
-"""Planning time given to driving sharp corners out of a route (:func:`make_drivable`), seconds."""
+"""Most planning time given to driving sharp corners out of a route (:func:`make_drivable`),
+seconds."""
+DRIVABLE_MIN_S = 0.1
+"""Least planning time given to it, even past :data:`MENDING_SHARE` of the time aimed at."""
 OUTSIDE_TOLERANCE_M2_PER_HA = 0.5
 """Largest area swept outside the boundary per hectare of field, m² (sampling of arcs only)."""
 
@@ -268,9 +276,8 @@ def _transit(tg: TransitGraph, a: Pose, b: Pose, machine: Machine, step: float) 
         return []
     free = _prepared_free(tg)
 
-    def fits(curve: object) -> bool:
-        pts = curve.sample(step)  # type: ignore[attr-defined]
-        return bool(shapely.contains_xy(free, pts[:, 0], pts[:, 1]).all())
+    def fits(curve: Curve) -> bool:
+        return curve_inside(curve, free, step)
 
     if r > 0:
         curve, ok = connect(a, b, r, machine.can_reverse, fits)
@@ -298,7 +305,7 @@ def _drive_along(
     b: Pose,
     r: float,
     can_reverse: bool,
-    fits: Callable[[object], bool],
+    fits: Callable[[Curve], bool],
     step: float,
 ) -> list[Segment]:
     """Follow the transit polyline from pose ``a`` to pose ``b`` with manoeuvres that fit.
@@ -720,20 +727,23 @@ def _fewest_sharp(
     tg: TransitGraph,
     workable: BaseGeometry,
     step: float,
+    deadline: float = math.inf,
 ) -> CellPlan:
     """A cell plan whose manoeuvres do not all fit, made drivable, and the same cell planned in
     plan_cell's own direction and along the cell's long axis (a narrow strip worked lengthwise
     turns at its ends): the plan with the fewest sharp corners once its misfit manoeuvres are
     replaced and driven out (:func:`make_drivable`) wins, then the one working most of the
-    cell; one working under :data:`SHARP_TRADE_SHARE` of the first's area does not compete."""
+    cell; one working under :data:`SHARP_TRADE_SHARE` of the first's area does not compete.
+    Nothing more is started after ``deadline`` (:func:`time.perf_counter` seconds)."""
     w, r = machine.width_m, machine.turn_radius_m
     if not _leaves(first, region, w):
         return first
 
     def drivable(cp: CellPlan) -> tuple[int, float, CellPlan]:
         cp = _repair(cp, tg, workable, machine, step)[0]
+        budget = min(DRIVABLE_BUDGET_S, deadline - time.perf_counter())
         drivable_segments = make_drivable(
-            cp.segments, tg, machine, step, budget_s=DRIVABLE_BUDGET_S
+            cp.segments, tg, machine, step, budget_s=max(DRIVABLE_MIN_S, budget)
         )
         cp = replace(cp, segments=tuple(drivable_segments))
         return len(sharp_corners(cp.segments, r)), _covered([cp], cell, w), cp
@@ -743,6 +753,8 @@ def _fewest_sharp(
         return best[2]
     floor = SHARP_TRADE_SHARE * best[1]
     for angle in (None, _long_axis(cell)):
+        if time.perf_counter() > deadline:
+            break
         cp = _plan_once(cell, angle, machine, options, region)
         if cp is None:
             continue
@@ -883,7 +895,16 @@ def _straight_route(
         if len(got) == 1 and time.perf_counter() < deadline:
             per_cell[k] = [
                 _fewest_sharp(
-                    cell, got[0], fixed, machine, options, drive_region, tg, workable, step
+                    cell,
+                    got[0],
+                    fixed,
+                    machine,
+                    options,
+                    drive_region,
+                    tg,
+                    workable,
+                    step,
+                    deadline,
                 )
             ]
     for cell, got in zip(deco.cells, per_cell, strict=True):
@@ -1084,8 +1105,10 @@ def plan_multicell(
     ways_per_cell : int
         1 or 2: how many ways of working each cell the route chooses from.
     effort_s : float
-        Planning time after which no further fall-backs (re-planning badly covered cells,
-        second ways) are started, seconds; the plan is still completed and checked.
+        Planning time aimed at, seconds: fall-backs (re-planning badly covered cells, second
+        ways, plans with fewer sharp corners) start only within its first
+        :data:`FALLBACK_SHARE`, the mending of sharp corners stops at :data:`MENDING_SHARE`;
+        the plan is then completed and checked (a large field may take longer).
 
     Returns
     -------
@@ -1160,7 +1183,7 @@ def plan_multicell(
             ways_per_cell,
             tg,
             step,
-            deadline=t0 + effort_s,
+            deadline=t0 + FALLBACK_SHARE * effort_s,
         )
     except InfeasiblePlanError:
         if curved is None:
@@ -1172,7 +1195,8 @@ def plan_multicell(
             chosen, segments, counts, cells_strategy = c_chosen, c_segments, c_counts, "curved"
     repaired = int(counts.get("repaired", 0))
     skipped = float(counts.get("skipped", 0.0))
-    segments = make_drivable(segments, tg, machine, step, budget_s=DRIVABLE_BUDGET_S)
+    mending = min(DRIVABLE_BUDGET_S, t0 + MENDING_SHARE * effort_s - time.perf_counter())
+    segments = make_drivable(segments, tg, machine, step, budget_s=max(DRIVABLE_MIN_S, mending))
 
     check = check_plan(field, machine, segments)
     problems = check.problems(field)

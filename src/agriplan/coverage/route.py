@@ -16,6 +16,7 @@ import numpy as np
 import shapely
 import shapely.ops
 from shapely.geometry import LineString, Point, Polygon
+from shapely.geometry.base import BaseGeometry
 
 from agriplan.coverage.corners import CornerFill, square_corners
 from agriplan.coverage.graph import INFEASIBLE_COST, build_track_graph
@@ -114,6 +115,17 @@ class RouteMemo:
         self.corners: dict[bytes, CornerFill | None] = {}
 
 
+def curve_inside(curve: Curve, region: BaseGeometry, step_m: float) -> bool:
+    """Whether every point of ``curve`` sampled every ``step_m`` metres lies in ``region``
+    (prepared, for speed); the primitives' middles and ends are checked first, where most
+    manoeuvres that do not fit already fail."""
+    marks = curve.marks()
+    if len(marks) and not shapely.contains_xy(region, marks[:, 0], marks[:, 1]).all():
+        return False
+    pts = curve.sample(step_m)
+    return bool(shapely.contains_xy(region, pts[:, 0], pts[:, 1]).all())
+
+
 def _key(a: Pose, b: Pose) -> tuple[float, ...]:
     return tuple(round(v, 7) for v in (a.x, a.y, a.heading, b.x, b.y, b.heading))
 
@@ -145,13 +157,8 @@ class RouteBuilder:
         self.last_ring: LineString | None = None
 
     def fits(self, curve: Curve) -> bool:
-        """Whether every sampled point of ``curve`` is clear of the boundary (a coarse check
-        of the primitives' middles and ends first: most candidates fail there)."""
-        marks = curve.marks()
-        if len(marks) and not shapely.contains_xy(self.clear, marks[:, 0], marks[:, 1]).all():
-            return False
-        pts = curve.sample(self.check_step)
-        return bool(shapely.contains_xy(self.clear, pts[:, 0], pts[:, 1]).all())
+        """Whether every sampled point of ``curve`` is clear of the boundary."""
+        return curve_inside(curve, self.clear, self.check_step)
 
     def connect_to(self, goal: Pose, kind: SegmentKind, tag: str) -> bool:
         """Drive from the current pose to ``goal``; returns whether the manoeuvre fits."""

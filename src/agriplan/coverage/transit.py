@@ -15,10 +15,12 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import networkx as nx
 import numpy as np
 import shapely
+from scipy.sparse import csgraph
 from shapely import ops
 from shapely.geometry import LineString, MultiPolygon, Point, Polygon
 from shapely.geometry.base import BaseGeometry
@@ -69,6 +71,19 @@ class TransitGraph:
     graph: nx.Graph
     clearance_m: float
     clear: BaseGeometry | None = None
+
+    @cached_property
+    def corner_paths(self) -> tuple[np.ndarray, np.ndarray]:
+        """Shortest path lengths between all corners (``inf`` where none) and the scipy
+        predecessor matrix to rebuild the paths, computed once per graph."""
+        n = len(self.nodes)
+        if n == 0:
+            return np.zeros((0, 0)), np.zeros((0, 0), dtype=np.int32)
+        weights = nx.to_scipy_sparse_array(self.graph, nodelist=range(n), weight="weight")
+        dist, pred = csgraph.shortest_path(
+            weights.tocsr(), method="D", directed=False, return_predecessors=True
+        )
+        return dist, pred
 
 
 def _concave_corners(free: BaseGeometry) -> np.ndarray:
@@ -141,13 +156,12 @@ def transit_graph(
     return TransitGraph(free=free, nodes=nodes, graph=g, clearance_m=clearance_m, clear=clear)
 
 
-def _attach(tg: TransitGraph, g: nx.Graph, key: object, xy: np.ndarray) -> None:
-    g.add_node(key)
-    if len(tg.nodes):
-        ok = _visible(tg.free, np.repeat(xy[None, :], len(tg.nodes), axis=0), tg.nodes)
-        d = np.hypot(*(tg.nodes - xy).T)
-        for n in np.nonzero(ok)[0].tolist():
-            g.add_edge(key, n, weight=float(d[n]))
+def _sight(tg: TransitGraph, xy: np.ndarray) -> np.ndarray:
+    """Straight distance from ``xy`` to every corner it sees (``inf`` for the others)."""
+    if not len(tg.nodes):
+        return np.zeros(0)
+    ok = _visible(tg.free, np.repeat(xy[None, :], len(tg.nodes), axis=0), tg.nodes)
+    return np.where(ok, np.hypot(*(tg.nodes - xy).T), np.inf)
 
 
 def _snap_inside(tg: TransitGraph, xy: np.ndarray) -> np.ndarray:
@@ -166,34 +180,41 @@ def _snap_inside(tg: TransitGraph, xy: np.ndarray) -> np.ndarray:
 def _paths_from(
     tg: TransitGraph, sources: np.ndarray, targets: np.ndarray
 ) -> tuple[np.ndarray, list[dict[int, list[_Node]]]]:
-    g = tg.graph.copy()
-    src_keys = [("s", k) for k in range(len(sources))]
-    dst_keys = [("t", k) for k in range(len(targets))]
-    for key, xy in zip(src_keys, sources, strict=True):
-        _attach(tg, g, key, xy)
-    for key, xy in zip(dst_keys, targets, strict=True):
-        _attach(tg, g, key, xy)
-    # direct source -> target visibility
-    if len(sources) and len(targets):
-        si_grid, ti_grid = np.meshgrid(
-            np.arange(len(sources)), np.arange(len(targets)), indexing="ij"
-        )
-        si, ti = si_grid.ravel(), ti_grid.ravel()
-        ok = _visible(tg.free, sources[si], targets[ti])
-        d = np.hypot(*(sources[si] - targets[ti]).T)
-        for a, b, w in zip(si[ok].tolist(), ti[ok].tolist(), d[ok].tolist(), strict=True):
-            g.add_edge(src_keys[a], dst_keys[b], weight=w)
+    """Shortest lengths and paths from every source to every target: straight when they see
+    each other, else from the source to a corner it sees, along the corners' shortest path, to
+    a corner the target sees (a shortest path in a polygon bends only at concave corners)."""
+    dist, pred = tg.corner_paths
+    from_s = np.array([_sight(tg, xy) for xy in sources]).reshape(len(sources), len(tg.nodes))
+    to_t = np.array([_sight(tg, xy) for xy in targets]).reshape(len(targets), len(tg.nodes))
     lengths = np.full((len(sources), len(targets)), np.inf)
     paths: list[dict[int, list[_Node]]] = []
-    for a, key in enumerate(src_keys):
-        # a path may pass through another query point: it lies in the free region and sees
-        # both its neighbours, so the path stays drivable
-        dist, path = nx.single_source_dijkstra(g, key, weight="weight")
+    for a in range(len(sources)):
         row: dict[int, list[_Node]] = {}
-        for b, tkey in enumerate(dst_keys):
-            if tkey in dist:
-                lengths[a, b] = dist[tkey]
-                row[b] = path[tkey]
+        direct = np.full(len(targets), np.inf)
+        if len(targets):
+            ok = _visible(tg.free, np.repeat(sources[a][None, :], len(targets), axis=0), targets)
+            direct = np.where(ok, np.hypot(*(targets - sources[a]).T), np.inf)
+        if len(tg.nodes):
+            via = from_s[a][:, None] + dist  # (first corner i, last corner j)
+            first = np.argmin(via, axis=0)  # best first corner for each last corner
+            reach = via[first, np.arange(len(tg.nodes))]
+            total = reach[None, :] + to_t  # (target, last corner)
+            last = np.argmin(total, axis=1)
+            around = total[np.arange(len(targets)), last]
+        else:
+            around = np.full(len(targets), np.inf)
+        for b in range(len(targets)):
+            if direct[b] <= around[b] and np.isfinite(direct[b]):
+                lengths[a, b] = direct[b]
+                row[b] = [("s", a), ("t", b)]
+            elif np.isfinite(around[b]):
+                lengths[a, b] = around[b]
+                j = int(last[b])
+                i = int(first[j])
+                chain = [j]
+                while chain[-1] != i:
+                    chain.append(int(pred[i, chain[-1]]))
+                row[b] = [("s", a), *chain[::-1], ("t", b)]
         paths.append(row)
     return lengths, paths
 
