@@ -130,6 +130,7 @@ def _plan_one(args: tuple[str, int, str, object, object, int, str, bool]) -> dic
         obstacle=getattr(m, "obstacle_path_m", 0.0),
         cells=getattr(m, "n_cells", len(plan.cells)),
         sharp=getattr(m, "sharp_corners", 0),
+        skipped=getattr(m, "skipped_area_m2", 0.0),
         time=statistics.median(times),
     )
     return rec
@@ -207,6 +208,11 @@ def main() -> int:
     print(
         f"\nparcels whose route keeps sharp corners (no arc of radius R fits there): "
         f"{len(sharp)} of {len(ok)}, at most {max(sharp, default=0)} corners"
+    )
+    left = [float(r["skipped"]) for r in ok if float(r["skipped"]) >= 1.0]  # type: ignore[arg-type]
+    print(
+        f"parcels with a part left unplanned (no room for a track, or behind a neck narrower "
+        f"than the implement): {len(left)}, at most {max(left, default=0):.0f} m2"
     )
     below = [r for r in ok if float(r["coverage"]) < 0.99]  # type: ignore[arg-type]
     print(f"\nparcels below 99 % coverage: {len(below)} of {len(ok)} planned; the ten lowest:")
