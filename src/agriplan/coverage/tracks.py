@@ -4,7 +4,8 @@ Tracks cover the W-area's whole height: the first and last strips touch its lowe
 edges, and the remainder (when the height is not a whole number of widths) is spread over all
 gaps or put on the last track (:class:`~agriplan.coverage.types.Remainder`). Each track runs
 over the extent of its strip's intersection with the W-area, shortened where the implement
-would leave the cell.
+would leave the cell; an outermost track that a side oblique to the tracks would cut short is
+moved inwards instead (it overlaps its neighbour a little more).
 """
 
 from __future__ import annotations
