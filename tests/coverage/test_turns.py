@@ -132,3 +132,30 @@ def test_advance_closed_form_matches_sampling() -> None:
     end = c.end
     assert pts[-1, 0] == pytest.approx(end.x) and pts[-1, 1] == pytest.approx(end.y)
     assert advance(Pose(0, 0, 0), 0, 5.0, R).x == pytest.approx(5.0)
+
+
+primitives = st.lists(
+    st.tuples(st.sampled_from([-1, 0, 1]), st.floats(-20.0, 20.0)), min_size=1, max_size=5
+)
+
+
+@settings(max_examples=60, deadline=None)
+@given(poses, primitives, st.floats(0.5, 12.0), st.floats(0.05, 2.0))
+def test_samples_and_marks_lie_on_the_curve(start, prims, radius, step) -> None:
+    # oracle: the closed form (advance) at every primitive's middle and end, and arc geometry
+    c = Curve(start, radius, tuple(prims))
+    pose, ends, mids = start, [], []
+    for steer, length in prims:
+        mids.append(advance(pose, steer, 0.5 * length, radius))
+        pose = advance(pose, steer, length, radius)
+        ends.append(pose)
+    marks = c.marks()
+    want = [(p.x, p.y, p.heading) for pair in zip(mids, ends, strict=True) for p in pair]
+    assert np.allclose(marks, want, atol=1e-9)
+    pts = c.sample(step)
+    assert np.allclose(pts[0], (start.x, start.y, start.heading))
+    assert np.allclose(pts[-1, :2], (pose.x, pose.y), atol=1e-9)
+    gaps = np.hypot(*np.diff(pts[:, :2], axis=0).T)
+    assert (gaps <= step + 1e-9).all()  # no piece longer than the step (chords of arcs shorter)
+    n = sum(max(1, math.ceil(abs(length) / step)) for _, length in prims if abs(length) > 1e-12)
+    assert len(pts) == n + 1

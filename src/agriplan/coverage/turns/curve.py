@@ -184,22 +184,9 @@ def _sample(
         if n == 0:
             continue
         length, steer = lengths[k], steers[k]
-        turning = steer != 0 and radius > 0
         piece = length / n
         for i in range(1, n + 1):
-            s = length if i == n else i * piece
-            if not turning:
-                if steer != 0:  # on the spot
-                    out[row, 0], out[row, 1], out[row, 2] = x, y, th + steer * s
-                else:
-                    out[row, 0] = x + s * math.cos(th)
-                    out[row, 1] = y + s * math.sin(th)
-                    out[row, 2] = th
-            else:
-                th2 = th + steer * s / radius
-                out[row, 0] = x + steer * radius * (math.sin(th2) - math.sin(th))
-                out[row, 1] = y - steer * radius * (math.cos(th2) - math.cos(th))
-                out[row, 2] = th2
+            _pose_into(out, row, x, y, th, steer, length if i == n else i * piece, radius)
             row += 1
         x, y, th = out[row - 1, 0], out[row - 1, 1], out[row - 1, 2]
     return out
@@ -218,20 +205,33 @@ def _marks(
     out = np.empty((2 * len(lengths), 3))
     for k in range(len(lengths)):
         steer, length = steers[k], lengths[k]
-        for j in range(2):
-            s = 0.5 * length if j == 0 else length
-            row = 2 * k + j
-            if steer == 0 or radius <= 0:
-                if steer != 0:
-                    out[row, 0], out[row, 1], out[row, 2] = x, y, th + steer * s
-                else:
-                    out[row, 0] = x + s * math.cos(th)
-                    out[row, 1] = y + s * math.sin(th)
-                    out[row, 2] = th
-            else:
-                th2 = th + steer * s / radius
-                out[row, 0] = x + steer * radius * (math.sin(th2) - math.sin(th))
-                out[row, 1] = y - steer * radius * (math.cos(th2) - math.cos(th))
-                out[row, 2] = th2
+        _pose_into(out, 2 * k, x, y, th, steer, 0.5 * length, radius)
+        _pose_into(out, 2 * k + 1, x, y, th, steer, length, radius)
         x, y, th = out[2 * k + 1, 0], out[2 * k + 1, 1], out[2 * k + 1, 2]
     return out
+
+
+@njit(cache=True, inline="always")
+def _pose_into(
+    out: npt.NDArray[np.float64],
+    row: int,
+    x: float,
+    y: float,
+    th: float,
+    steer: int,
+    s: float,
+    radius: float,
+) -> None:
+    """``out[row]`` = the pose ``s`` metres along a primitive from (x, y, th): :func:`advance`."""
+    if steer == 0 or radius <= 0:
+        if steer != 0:  # turning on the spot
+            out[row, 0], out[row, 1], out[row, 2] = x, y, th + steer * s
+        else:
+            out[row, 0] = x + s * math.cos(th)
+            out[row, 1] = y + s * math.sin(th)
+            out[row, 2] = th
+    else:
+        th2 = th + steer * s / radius
+        out[row, 0] = x + steer * radius * (math.sin(th2) - math.sin(th))
+        out[row, 1] = y - steer * radius * (math.cos(th2) - math.cos(th))
+        out[row, 2] = th2
