@@ -198,25 +198,27 @@ def check_plan(field: Field, machine: Machine, segments: Sequence[Segment]) -> P
         pa, pb = a.geometry.coords[-1], b.geometry.coords[0]
         gap = max(gap, math.hypot(pa[0] - pb[0], pa[1] - pb[1]))
     lines = np.array([s.geometry for s in segments], dtype=object)
+    if not len(lines):
+        return PlanCheck(gap, 0.0, 0.0, 0.0)
     half = 0.5 * machine.width_m
+    sweeps = shapely.buffer(lines, half, cap_style="flat", join_style="round", quad_segs=4)
     obstacle_path = 0.0
     obstacle_swept = 0.0
-    if field.obstacles and len(lines):
+    if field.obstacles:
         obstacles = shapely.union_all(np.array(field.obstacles, dtype=object))
         core = obstacles.buffer(-1e-6)
         if not core.is_empty:
             obstacle_path = float(shapely.length(shapely.intersection(lines, core)).sum())
-        swept = shapely.union_all(
-            shapely.buffer(lines, half, cap_style="flat", join_style="round", quad_segs=4)
-        )
-        obstacle_swept = float(swept.intersection(obstacles).area)
-    outside = 0.0
-    if len(lines):
-        swept = shapely.union_all(
-            shapely.buffer(lines, half, cap_style="flat", join_style="round", quad_segs=4)
-        )
-        outside = float(swept.difference(field.boundary).area)
+        obstacle_swept = _united_area(shapely.intersection(sweeps, obstacles))
+    # each sweep's part off the field first (mostly empty), then their union: the same area
+    outside = _united_area(shapely.difference(sweeps, field.boundary))
     return PlanCheck(gap, obstacle_path, obstacle_swept, outside)
+
+
+def _united_area(pieces: np.ndarray) -> float:
+    """Area of the union of ``pieces`` (the empty ones skipped)."""
+    pieces = pieces[~shapely.is_empty(pieces)]
+    return float(shapely.union_all(pieces).area) if len(pieces) else 0.0
 
 
 def reverse_segments(segments: Sequence[Segment]) -> tuple[Segment, ...]:
