@@ -9,11 +9,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from agriplan.coverage.turns import candidates, connect, turn_label
+from agriplan.coverage.turns import GEAR_CHANGE_COST_M, candidates, connect, turn_label
 from agriplan.coverage.turns.classic import u_or_fishtail
 from agriplan.coverage.turns.curve import Curve, advance
 from agriplan.coverage.turns.dubins import dubins_candidates, dubins_path
-from agriplan.coverage.turns.reeds_shepp import reeds_shepp_path
+from agriplan.coverage.turns.reeds_shepp import reeds_shepp_candidates, reeds_shepp_path
 from agriplan.coverage.types import Pose
 
 R = 5.0
@@ -159,3 +159,16 @@ def test_samples_and_marks_lie_on_the_curve(start, prims, radius, step) -> None:
     assert (gaps <= step + 1e-9).all()  # no piece longer than the step (chords of arcs shorter)
     n = sum(max(1, math.ceil(abs(length) / step)) for _, length in prims if abs(length) > 1e-12)
     assert len(pts) == n + 1
+
+
+@settings(max_examples=40, deadline=None)
+@given(poses, poses)
+def test_reversing_candidates_are_distinct_and_include_every_dubins_and_reeds_shepp_path(a, b):
+    got = candidates(a, b, R, True)
+    shapes = [tuple((s, round(v, 6)) for s, v in c.primitives) for c in got]
+    assert len(shapes) == len(set(shapes))  # each manoeuvre checked once
+    have = set(shapes)
+    for c in [*dubins_candidates(a, b, R), *reeds_shepp_candidates(a, b, R)]:
+        assert tuple((s, round(v, 6)) for s, v in c.primitives) in have
+    costs = [c.length_m + GEAR_CHANGE_COST_M * c.gear_changes for c in got]
+    assert costs == sorted(costs)

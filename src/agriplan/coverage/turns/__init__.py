@@ -60,9 +60,18 @@ def candidates(start: Pose, goal: Pose, radius_m: float, can_reverse: bool) -> l
     for curve in dubins_candidates(start, goal, radius_m):
         out.append(Curve(curve.start, curve.radius_m, curve.primitives, turn_label(curve)))
     if can_reverse:
-        out.extend(reeds_shepp_candidates(start, goal, radius_m))
+        # the forward Reeds-Shepp words are Dubins words already in the list: kept once
+        seen = {_shape(c) for c in out}
+        for curve in reeds_shepp_candidates(start, goal, radius_m, forward_dubins=False):
+            if _shape(curve) not in seen:
+                seen.add(_shape(curve))
+                out.append(curve)
     out.sort(key=_cost)
     return out
+
+
+def _shape(curve: Curve) -> tuple[tuple[int, float], ...]:
+    return tuple((steer, round(length, 6)) for steer, length in curve.primitives)
 
 
 def _cost(curve: Curve) -> float:

@@ -95,7 +95,9 @@ _SWAP = str.maketrans("LR", "RL")
 _STEER = {"L": 1, "S": 0, "R": -1}
 
 
-def reeds_shepp_candidates(start: Pose, goal: Pose, radius_m: float) -> list[Curve]:
+def reeds_shepp_candidates(
+    start: Pose, goal: Pose, radius_m: float, *, forward_dubins: bool = True
+) -> list[Curve]:
     """Reeds-Shepp curves (CSC and CCC families) from ``start`` to ``goal``, shortest first.
 
     Parameters
@@ -104,6 +106,9 @@ def reeds_shepp_candidates(start: Pose, goal: Pose, radius_m: float) -> list[Cur
         Poses, metres and radians.
     radius_m : float
         Minimum turning radius, metres (> 0).
+    forward_dubins : bool
+        Also give the shortest forward-only (Dubins) path; a caller that has the Dubins paths
+        already leaves it out.
     """
     if radius_m <= 0:
         raise ValueError("Reeds-Shepp curves need a turning radius > 0")
@@ -153,7 +158,7 @@ def reeds_shepp_candidates(start: Pose, goal: Pose, radius_m: float) -> list[Cur
     # cover degenerate cases where the closed forms above lose a word to rounding
     from agriplan.coverage.turns.dubins import dubins_candidates
 
-    for fwd in dubins_candidates(start, goal, radius_m)[:1]:
+    for fwd in dubins_candidates(start, goal, radius_m)[:1] if forward_dubins else []:
         found.append(
             Curve(start, radius_m, fwd.primitives, "reeds-shepp:" + fwd.label.split(":")[-1])
         )
