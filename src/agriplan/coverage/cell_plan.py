@@ -184,16 +184,29 @@ def _route_cost(segments: list[Segment], options: CoverageOptions) -> float:
 
 
 def _uncovered_cost(
-    lay: CellLayout, segments: list[Segment], machine: Machine, options: CoverageOptions
+    lay: CellLayout,
+    segments: list[Segment],
+    machine: Machine,
+    options: CoverageOptions,
+    memo: dict[bytes, float],
 ) -> float:
-    """Area a route leaves unworked, as the driving it would take to work it (objective units)."""
+    """Area a route leaves unworked, as the driving it would take to work it (objective units).
+
+    Routes over one layout mostly work the same pieces in other orders: the covered area of a
+    set of work pieces is measured once (``memo``, keyed by the cell and the pieces whatever
+    their order and direction)."""
     from agriplan.coverage.metrics import robust_union, swept_area
 
     work = [s for s in segments if s.kind is SegmentKind.WORK]
     if not work:
         return 0.0
-    covered = robust_union(swept_area(work, machine.width_m))
-    missing = float(lay.cell.area - covered.intersection(lay.cell).area)
+    lines = shapely.normalize(np.array([s.geometry for s in work], dtype=object))
+    key = b"".join([shapely.to_wkb(lay.cell), *sorted(shapely.to_wkb(lines))])
+    missing = memo.get(key)
+    if missing is None:
+        covered = robust_union(swept_area(work, machine.width_m))
+        missing = float(lay.cell.area - covered.intersection(lay.cell).area)
+        memo[key] = missing
     metres = max(missing, 0.0) / machine.width_m
     if options.objective is Objective.MANOEUVRES:
         return 1e-3 * metres
@@ -279,6 +292,7 @@ def plan_cell(
         all_around = options.headland_all_around
     best: list[tuple] = []  # [(score, lay, segs, trs, order, costs, direction)]
     memos: dict[float, RouteMemo] = {}
+    covered_memo: dict[bytes, float] = {}
 
     def evaluate(cand_dir: Direction, mode: bool, n: int, main: bool) -> tuple[int, bool]:
         """Plan one configuration (and, on a small cell, its plain order); keep the best.
@@ -321,7 +335,8 @@ def plan_cell(
             worst = max(worst, bad) if forced == options.ordering else worst
             score = (len(misfits) + unfit, _route_cost(segs, options))
             if bad or small or best:  # candidates compete: count the area each leaves
-                score = (score[0], score[1] + _uncovered_cost(lay, segs, machine, options))
+                uncovered = _uncovered_cost(lay, segs, machine, options, covered_memo)
+                score = (score[0], score[1] + uncovered)
             if not best or score < best[0][0]:
                 best[:] = [(score, lay, segs, trs, order, costs, cand_dir)]
         return worst, small
