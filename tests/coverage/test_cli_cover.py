@@ -83,7 +83,7 @@ def test_cover_ab_line_and_angle(field_file) -> None:
     assert json.loads(res.stdout)["angle_deg"] == pytest.approx(45.0, abs=1e-6)
 
 
-def test_cover_refuses_a_plan_outside_the_field_unless_allowed(tmp_path) -> None:
+def test_cover_drives_safe_transits_where_turns_leave_the_field_unless_allowed(tmp_path) -> None:
     import geopandas as gpd
     from shapely.geometry import box
 
@@ -93,8 +93,9 @@ def test_cover_refuses_a_plan_outside_the_field_unless_allowed(tmp_path) -> None
     ).to_file(path)
     args = ["cover", str(path), "--width", "12", "--turn-radius", "6", "--json"]
     res = runner.invoke(app, args)
-    assert res.exit_code == 1
-    assert "outside the boundary" in res.output and "--allow-outside" in res.output
+    assert res.exit_code == 0, res.output
+    safe = json.loads(res.output)
+    assert safe["outside_area_m2"] < 0.05 and safe["coverage_ratio"] > 0.9
     res = runner.invoke(app, [*args, "--allow-outside"])
     assert res.exit_code == 0, res.output
     assert json.loads(res.output)["outside_area_m2"] > 1.0

@@ -176,22 +176,23 @@ def test_no_turn_fits() -> None:
         plan_coverage(Field(box(0, 0, 200, 40)), Machine(width_m=3.0, turn_radius_m=30.0))
 
 
-def test_a_plan_that_would_sweep_outside_is_refused_unless_allowed() -> None:
+def test_manoeuvres_that_leave_the_field_are_replaced_unless_outside_is_allowed() -> None:
     # 30 m wide: a 12 m implement turning on 6 m has no manoeuvre that fits at the ends
     field, machine = Field(box(0, 0, 200, 30)), Machine(width_m=12.0, turn_radius_m=6.0)
-    with pytest.raises(
-        InfeasiblePlanError,
-        match=r"sweep [0-9.]+ m² outside.*radius below 6 m.*reverse.*headland_passes=\d+",
-    ):
-        plan_coverage(field, machine)
-    plan = plan_coverage(field, machine, CoverageOptions(allow_outside=True))
-    # oracle: the implement's sweep of every segment, straight from shapely
-    swept = shapely.union_all(
-        [s.geometry.buffer(6.0, cap_style="flat") for s in plan.segments if s.length_m > 0]
-    )
-    outside = swept.difference(field.boundary).area
-    assert outside > 1.0
-    assert plan.metrics.outside_area_m2 == pytest.approx(outside, rel=0.05)
+
+    def outside(plan) -> float:  # oracle: the implement's sweep of every segment, from shapely
+        swept = shapely.union_all(
+            [s.geometry.buffer(6.0, cap_style="flat") for s in plan.segments if s.length_m > 0]
+        )
+        return swept.difference(field.boundary).area
+
+    loose = plan_coverage(field, machine, CoverageOptions(allow_outside=True))
+    assert outside(loose) > 1.0
+    assert loose.metrics.outside_area_m2 == pytest.approx(outside(loose), rel=0.05)
+    safe = plan_coverage(field, machine)  # the misfit manoeuvres driven as safe transits
+    assert outside(safe) < 0.05
+    assert safe.metrics.sharp_corners == 0
+    assert safe.metrics.coverage_ratio > 0.9
     with pytest.raises(InvalidInputError, match="allow_outside must be true or false"):
         CoverageOptions(allow_outside="yes")  # type: ignore[arg-type]
 

@@ -119,8 +119,9 @@ def cover(
         bool,
         typer.Option(
             "--allow-outside",
-            help="Return the plan even where no turn fits and the implement sweeps outside "
-            "the boundary (its area in m² is reported); default: refuse such a field.",
+            help="Keep the turns even where they do not fit and the implement sweeps outside "
+            "the boundary (its area in m² is reported); default: drive safe transits there "
+            "instead, and refuse a field where none exists.",
         ),
     ] = False,
     reverse: _common.ReverseOpt = None,

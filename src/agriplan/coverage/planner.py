@@ -83,7 +83,7 @@ def plan_coverage(
         The field, the machine or an option is wrong.
     InfeasiblePlanError
         No turn fits inside the field, or somewhere the implement would sweep outside the
-        boundary (unless ``options.allow_outside``).
+        boundary and no safe transit replaces that manoeuvre (unless ``options.allow_outside``).
     NotSupportedError
         The field needs cells and the multi-cell planner is not available.
 
@@ -128,8 +128,15 @@ def plan_coverage(
         strategy=cp.strategy.value,
         tracks=len(cp.tracks),
     )
-    if not options.allow_outside:
-        _refuse_outside(field, machine, metrics.outside_area_m2, cp.headland_passes)
+    if not options.allow_outside and _too_far_outside(field, metrics.outside_area_m2):
+        # the cell planner's manoeuvres do not all fit: the multi-cell planner replaces those
+        # by safe transits (and may cut the field); refused only when it cannot either
+        from agriplan.coverage.multicell import plan_multicell
+
+        try:
+            return plan_multicell(field, machine, options)
+        except InfeasiblePlanError:
+            _refuse_outside(field, machine, metrics.outside_area_m2, cp.headland_passes)
     return CoveragePlan(
         field=field,
         machine=machine,
@@ -145,11 +152,12 @@ def plan_coverage(
     )
 
 
+def _too_far_outside(field: Field, outside_m2: float) -> bool:
+    return outside_m2 > OUTSIDE_TOLERANCE_M2 + OUTSIDE_TOLERANCE_M2_PER_HA * field.area_ha
+
+
 def _refuse_outside(field: Field, machine: Machine, outside_m2: float, passes: int) -> None:
-    """Raise when a single-cell plan sweeps more than the tolerance outside the boundary."""
-    tol = OUTSIDE_TOLERANCE_M2 + OUTSIDE_TOLERANCE_M2_PER_HA * field.area_ha
-    if outside_m2 <= tol:
-        return
+    """Raise: a single-cell plan sweeps more than the tolerance outside the boundary."""
     w, r = machine.width_m, machine.turn_radius_m
     ways = [f"a machine with a turning radius below {r:g} m"]
     if not machine.can_reverse:

@@ -210,8 +210,9 @@ class CoverageOptions:
         Force one track-ordering strategy (``boustrophedon`` gives the plain baseline order);
         None runs the exact or OR-Tools search and the geometric strategy and keeps the cheaper.
     allow_outside : bool
-        Return a plan even when the implement sweeps outside the field boundary somewhere (no
-        turn fits there). By default such a field raises
+        Keep the turns of the single-cell plan even where the implement sweeps outside the
+        field boundary (no turn fits there). By default those are driven as safe transits
+        (the multi-cell planner), and a field where that fails too raises
         :class:`~agriplan.errors.InfeasiblePlanError` saying what would make it plannable.
     overlap_weight : float
         In the direction search under the ``length`` and ``nonworking`` objectives, what one
