@@ -143,6 +143,11 @@ def test_a_part_behind_a_neck_narrower_than_the_implement_is_left_out_and_report
     assert swept.intersection(main).area >= 0.97 * main.area
 
 
+def test_a_field_of_two_halves_joined_by_a_neck_is_infeasible_with_advice():
+    with pytest.raises(InfeasiblePlanError, match=r"cannot be reached.*separate fields"):
+        plan_multicell(_behind_a_neck(box(110, 0, 210, 60)), MACHINE)
+
+
 def test_bad_inputs_are_refused():
     with pytest.raises(InvalidInputError, match="agriplan Field"):
         plan_multicell(box(0, 0, 10, 10), MACHINE)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 import pytest
@@ -189,12 +190,32 @@ def test_manoeuvres_that_leave_the_field_are_replaced_unless_outside_is_allowed(
     loose = plan_coverage(field, machine, CoverageOptions(allow_outside=True))
     assert outside(loose) > 1.0
     assert loose.metrics.outside_area_m2 == pytest.approx(outside(loose), rel=0.05)
+    t0 = time.perf_counter()
     safe = plan_coverage(field, machine)  # the misfit manoeuvres driven as safe transits
+    wall = time.perf_counter() - t0
+    assert 0.8 * wall <= safe.metrics.planning_time_s <= wall  # both planners' time counted
     assert outside(safe) < 0.05
     assert safe.metrics.sharp_corners == 0
     assert safe.metrics.coverage_ratio > 0.9
     with pytest.raises(InvalidInputError, match="allow_outside must be true or false"):
         CoverageOptions(allow_outside="yes")  # type: ignore[arg-type]
+
+
+def test_a_field_neither_planner_can_plan_safely_is_refused_with_both_reasons(monkeypatch):
+    import agriplan.coverage.multicell as multicell
+
+    def no_safe_plan(*args, **kwargs):
+        raise InfeasiblePlanError("a neck narrower than the implement")
+
+    monkeypatch.setattr(multicell, "plan_multicell", no_safe_plan)
+    field, machine = Field(box(0, 0, 200, 30)), Machine(width_m=12.0, turn_radius_m=6.0)
+    with pytest.raises(
+        InfeasiblePlanError,
+        match=r"sweep [0-9.]+ m² outside.*transits instead: a neck narrower.*radius below 6 m"
+        r".*reverse.*headland_passes=\d+",
+    ) as caught:
+        plan_coverage(field, machine)
+    assert isinstance(caught.value.__cause__, InfeasiblePlanError)
 
 
 @pytest.mark.parametrize("ccw", [True, False])

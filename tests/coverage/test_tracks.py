@@ -67,6 +67,27 @@ def test_a_side_oblique_to_the_tracks_loses_only_its_wedge(
     assert cell.difference(strips).area <= wedge + 0.25 * 3.0 * length + 1e-6
 
 
+@settings(max_examples=60, deadline=None)
+@given(
+    st.floats(2.0, 10.0),
+    st.floats(1.0, 6.0),
+    st.floats(-3.0, 3.0),
+    st.floats(-3.0, 3.0),
+    st.sampled_from(list(Remainder)),
+)
+def test_moved_tracks_keep_their_order(
+    width: float, rows: float, drop_low: float, drop_high: float, rem: Remainder
+) -> None:
+    # both long sides oblique, the cell a few widths high: a moved outermost track must stay
+    # on its side of its neighbour (the orderings walk the tracks bottom to top)
+    height = rows * width + 3.0
+    cell = Polygon([(0, 0), (100, drop_low), (100, height + drop_high), (0, height)])
+    lay = layout_tracks(cell, cell, width, rem)
+    assert np.all(np.diff(lay.offsets) > 1e-9)
+    for line in lay.lines:
+        assert line.buffer(0.5 * width, cap_style="flat").difference(cell).area < 1e-6
+
+
 def test_one_piece_check() -> None:
     assert crosses_in_one_piece(box(0, 0, 100, 50), 3.0)
     u_shape = Polygon(

@@ -172,3 +172,11 @@ def test_reversing_candidates_are_distinct_and_include_every_dubins_and_reeds_sh
         assert tuple((s, round(v, 6)) for s, v in c.primitives) in have
     costs = [c.length_m + GEAR_CHANGE_COST_M * c.gear_changes for c in got]
     assert costs == sorted(costs)
+
+
+@pytest.mark.parametrize("step", [0.0, -1.0, float("nan"), float("inf")])
+def test_a_sampling_step_that_is_no_length_is_refused(step: float) -> None:
+    from agriplan.errors import InvalidInputError
+
+    with pytest.raises(InvalidInputError, match="sampling step"):
+        Curve(Pose(0, 0, 0), R, ((1, 3.0),)).sample(step)

@@ -92,8 +92,9 @@ DEFAULT_EFFORT_S = 2.0
 """Planning time plan_multicell aims at, seconds (see :data:`FALLBACK_SHARE`)."""
 FALLBACK_SHARE = 0.7
 """Fall-backs (cells re-planned, second ways, fewer sharp corners) start only within this share
-of the planning time aimed at; the mending of sharp corners stops at :data:`MENDING_SHARE`, and
-the rest (ordering, transits, the check, the figures) completes the plan."""
+of the planning time aimed at; the mending of sharp corners stops at :data:`MENDING_SHARE` (and
+takes at most :data:`DRIVABLE_BUDGET_S`), and the rest (ordering, transits, the check, the
+figures) completes the plan."""
 MENDING_SHARE = 0.9
 COVERAGE_MARGIN = 0.005
 """Share of the workable area by which one candidate route must cover more than another to win
@@ -105,6 +106,10 @@ CELL_ANGLE_SAMPLES = 24
 SHUTTLE_GAIN = 0.01
 """A shuttle plan (in and back out along every track) replaces a cell's plan with turns only
 when it covers this share of the cell more (it drives every track twice)."""
+MAX_UNREACHABLE_SHARE = 0.25
+"""Cells cut off by a neck narrower than the implement are left out (reported as skipped) when
+they hold at most this share of the planned area; above it the field is two fields, and
+infeasible as one."""
 GOOD_CELL_COVERAGE = 0.97
 """A cell plan covering less than this share of its cell is tried again another way."""
 SHARP_TRADE_SHARE = 0.8
@@ -947,8 +952,18 @@ def _straight_route(
     keep = _reachable_ways(ways, between)
     if len(keep) < len(ways):
         dropped = {k for k, _ in ways} - {ways[i][0] for i in keep}
-        # the parts cut off by a neck narrower than the implement: left out, reported as skipped
-        skipped += sum(plans[k].cell.area for k in dropped)
+        # the parts cut off by a neck narrower than the implement: left out, reported as
+        # skipped, unless they are too large a share of the field to leave out quietly
+        lost = sum(plans[k].cell.area for k in dropped)
+        total = sum(cp.cell.area for cp in plans)
+        if lost > MAX_UNREACHABLE_SHARE * total:
+            raise InfeasiblePlanError(
+                f"{len(dropped)} of the cells ({lost:.0f} m2 of {total:.0f}) cannot be reached "
+                f"from the others keeping {0.5 * w:g} m from the boundary and the obstacles (a "
+                "neck narrower than the working width): plan the parts as separate fields, use a "
+                "narrower implement, or allow driving outside the boundary between them"
+            )
+        skipped += lost
         ways = [ways[i] for i in keep]
         entries, exits = entries[keep], exits[keep]
         between = between[np.ix_(keep, keep)]
@@ -1109,8 +1124,9 @@ def plan_multicell(
     effort_s : float
         Planning time aimed at, seconds: fall-backs (re-planning badly covered cells, second
         ways, plans with fewer sharp corners) start only within its first
-        :data:`FALLBACK_SHARE`, the mending of sharp corners stops at :data:`MENDING_SHARE`;
-        the plan is then completed and checked (a large field may take longer).
+        :data:`FALLBACK_SHARE`, the mending of sharp corners stops at :data:`MENDING_SHARE`
+        (at most :data:`DRIVABLE_BUDGET_S`); the plan is then completed and checked (a large
+        field may take longer).
 
     Returns
     -------

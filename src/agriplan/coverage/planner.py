@@ -8,6 +8,8 @@ A field without obstacles that every track crosses in one piece is one cell and 
 from __future__ import annotations
 
 import time
+from dataclasses import replace
+from typing import NoReturn
 
 from shapely.geometry import Polygon
 
@@ -131,12 +133,15 @@ def plan_coverage(
     if not options.allow_outside and _too_far_outside(field, metrics.outside_area_m2):
         # the cell planner's manoeuvres do not all fit: the multi-cell planner replaces those
         # by safe transits (and may cut the field); refused only when it cannot either
-        from agriplan.coverage.multicell import plan_multicell
+        from agriplan.coverage.multicell import DEFAULT_EFFORT_S, plan_multicell
 
+        effort = max(0.5 * DEFAULT_EFFORT_S, DEFAULT_EFFORT_S - elapsed)
         try:
-            return plan_multicell(field, machine, options)
-        except InfeasiblePlanError:
-            _refuse_outside(field, machine, metrics.outside_area_m2, cp.headland_passes)
+            plan = plan_multicell(field, machine, options, effort_s=effort)
+        except InfeasiblePlanError as err:
+            _refuse_outside(field, machine, metrics.outside_area_m2, cp.headland_passes, err)
+        total = replace(plan.metrics, planning_time_s=time.perf_counter() - t0)
+        return replace(plan, metrics=total)
     return CoveragePlan(
         field=field,
         machine=machine,
@@ -156,8 +161,11 @@ def _too_far_outside(field: Field, outside_m2: float) -> bool:
     return outside_m2 > OUTSIDE_TOLERANCE_M2 + OUTSIDE_TOLERANCE_M2_PER_HA * field.area_ha
 
 
-def _refuse_outside(field: Field, machine: Machine, outside_m2: float, passes: int) -> None:
-    """Raise: a single-cell plan sweeps more than the tolerance outside the boundary."""
+def _refuse_outside(
+    field: Field, machine: Machine, outside_m2: float, passes: int, why: InfeasiblePlanError
+) -> NoReturn:
+    """Raise: a single-cell plan sweeps more than the tolerance outside the boundary, and
+    planning it with safe transits failed (``why``)."""
     w, r = machine.width_m, machine.turn_radius_m
     ways = [f"a machine with a turning radius below {r:g} m"]
     if not machine.can_reverse:
@@ -165,7 +173,8 @@ def _refuse_outside(field: Field, machine: Machine, outside_m2: float, passes: i
     ways.append(f"more headland passes (headland_passes={passes + 1} or more)")
     raise InfeasiblePlanError(
         f"no manoeuvre of a {w:g} m implement turning on {r:g} m fits everywhere inside this "
-        f"field: the plan would sweep {outside_m2:.1f} m² outside the boundary. Use "
+        f"field: the plan would sweep {outside_m2:.1f} m² outside the boundary, and with "
+        f"transits instead: {why}. Use "
         + ", ".join(ways[:-1])
         + f" or {ways[-1]}; or accept it with allow_outside=True (--allow-outside)"
-    )
+    ) from why

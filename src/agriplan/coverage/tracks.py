@@ -125,7 +125,10 @@ def layout_tracks(
                 and last > 0
                 and b - a < KEEP_SHARE * (span[1] - span[0])
             ):
-                y, a, b = _moved_inward(w_area, cell, y, a, b, half, 1.0 if k == 0 else -1.0)
+                gap = abs(spans[1 if k == 0 else last - 1][0] - y)
+                y, a, b = _moved_inward(
+                    w_area, cell, (y, a, b), half, 1.0 if k == 0 else -1.0, gap, tiny
+                )
         if b - a <= 1e-6:
             continue
         lines.append(LineString([(a, y), (b, y)]))
@@ -140,24 +143,37 @@ _INWARD_STEPS = (0.25, 0.5, 0.75)
 
 
 def _moved_inward(
-    w_area: Polygon, cell: Polygon, y: float, a: float, b: float, half: float, sign: float
+    w_area: Polygon,
+    cell: Polygon,
+    track: tuple[float, float, float],
+    half: float,
+    sign: float,
+    gap: float,
+    tiny: float,
 ) -> tuple[float, float, float]:
-    """The outermost track at ``y`` moved towards the inner tracks (``sign``) by the least
-    share of a width that keeps it inside the cell over :data:`KEEP_SHARE` of the longest
-    extent any move gives; unmoved when no move makes it longer."""
-    best = [(y, a, b)]
+    """The outermost ``track`` (y, a, b) moved towards the inner tracks (``sign``), by less
+    than the ``gap`` to its neighbour (the order of the tracks stays), by the least share of a
+    width that keeps it inside the cell over :data:`KEEP_SHARE` of the longest extent any move
+    gives, and where it still crosses the W-area in one piece (pieces up to ``tiny`` m² do not
+    count); unmoved when no move makes it longer."""
+    y, a, b = track
+    x0, x1 = _x_range(w_area)
+    best = [track]
     for share in _INWARD_STEPS:
-        yy = y + sign * share * 2.0 * half
-        x0, x1 = _x_range(w_area)
+        move = share * 2.0 * half
+        if move >= gap - 1e-6:
+            break
+        yy = y + sign * move
         piece = shapely.intersection(shapely.box(x0, yy - half, x1, yy + half), w_area)
-        if piece.is_empty:
+        parts = [g for g in getattr(piece, "geoms", [piece]) if g.area > tiny]
+        if len(parts) != 1:
             continue
-        aa, _, bb, _ = piece.bounds
+        aa, _, bb, _ = parts[0].bounds
         aa, bb = _inside_extent(cell, aa, bb, yy, half)
         best.append((yy, aa, bb))
     longest = max(bb - aa for _, aa, bb in best)
     if longest <= max(0.0, b - a):
-        return y, a, b
+        return track
     return next(t for t in best if t[2] - t[1] >= KEEP_SHARE * longest)
 
 

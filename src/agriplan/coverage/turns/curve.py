@@ -17,6 +17,7 @@ import numpy.typing as npt
 from numba import njit
 
 from agriplan.coverage.types import Pose
+from agriplan.errors import InvalidInputError
 
 __all__ = ["Curve", "Primitive", "advance", "mod2pi", "wrap_angle"]
 
@@ -110,6 +111,7 @@ class Curve:
 
     def sample(self, step_m: float = 0.5) -> npt.NDArray[np.float64]:
         """Points along the curve every ~``step_m`` metres: array (N, 3) of x, y, heading."""
+        _check_step(step_m)
         steers, lengths = self._arrays
         s = self.start
         return _sample(
@@ -146,6 +148,7 @@ def sample_primitives(
     Each primitive of length L is cut into ``ceil(|L| / step_m)`` equal pieces (at least one);
     the points are its piece ends, after the start pose.
     """
+    _check_step(step_m)
     steers = np.array([p[0] for p in primitives], dtype=np.int64)
     lengths = np.array([p[1] for p in primitives], dtype=np.float64)
     return _sample(
@@ -157,6 +160,11 @@ def sample_primitives(
         float(radius),
         float(step_m),
     )
+
+
+def _check_step(step_m: float) -> None:
+    if not (step_m > 0 and math.isfinite(step_m)):
+        raise InvalidInputError(f"the sampling step must be a length > 0 metres, got {step_m!r}")
 
 
 @njit(cache=True)
