@@ -232,7 +232,7 @@ def cover(
         f"  working {m.working_length_m:.0f} m, non-working {m.nonworking_length_m:.0f} m, "
         f"{m.turns} turns, {m.tracks} tracks, about {m.estimated_time_s / 60:.0f} min"
     )
-    sharp = getattr(m, "sharp_corners", 0)
+    sharp = m.sharp_corners
     if sharp:
         con.print(
             f"  [yellow]warning[/]: {sharp} sharp corner(s) where no manoeuvre of radius "

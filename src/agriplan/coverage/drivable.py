@@ -36,13 +36,24 @@ _MIN_PIECE_M = 1e-3
 def _thinned(xy: np.ndarray) -> np.ndarray:
     """The points of a polyline without those within a millimetre of the previous one kept
     (the direction of so short a piece is rounding)."""
-    keep = [0]
+    return xy[_kept(np.ascontiguousarray(xy, dtype=np.float64), _MIN_PIECE_M)]
+
+
+@njit(cache=True)
+def _kept(xy: np.ndarray, min_piece: float) -> np.ndarray:
+    """Compiled loop of :func:`_thinned`: indices of the points kept (the last point ends the
+    polyline in place of the last kept one)."""
+    keep = np.empty(len(xy), dtype=np.int64)
+    keep[0] = 0
+    n = 1
     for i in range(1, len(xy)):
-        if math.hypot(*(xy[i] - xy[keep[-1]])) > _MIN_PIECE_M:
-            keep.append(i)
-    if len(keep) > 1 and keep[-1] != len(xy) - 1:
-        keep[-1] = len(xy) - 1
-    return xy[keep]
+        j = keep[n - 1]
+        if math.hypot(xy[i, 0] - xy[j, 0], xy[i, 1] - xy[j, 1]) > min_piece:
+            keep[n] = i
+            n += 1
+    if n > 1 and keep[n - 1] != len(xy) - 1:
+        keep[n - 1] = len(xy) - 1
+    return keep[:n]
 
 
 def _facing_pieces(

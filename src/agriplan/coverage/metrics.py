@@ -87,7 +87,6 @@ def compute_metrics(
         number of turns; estimated time (s) from the machine's work, turn and transit speeds;
         sharp corners (places the path turns faster than the turning radius allows).
     """
-
     workable = field.workable
     field_area = float(workable.area)
     w = machine.width_m

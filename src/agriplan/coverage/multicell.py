@@ -47,6 +47,7 @@ from agriplan.coverage.curved import find_smooth_border, plan_cost, plan_curved_
 from agriplan.coverage.drivable import sharp_corner_segments, sharp_corners
 from agriplan.coverage.metrics import compute_metrics
 from agriplan.coverage.route import curve_inside, sample_curve
+from agriplan.coverage.shuttle import long_axis
 from agriplan.coverage.transit import TransitGraph, shortest_transit, transit_graph
 from agriplan.coverage.turns.curve import Curve
 from agriplan.coverage.types import (
@@ -428,6 +429,12 @@ def make_drivable(
     return out
 
 
+def _mending_budget(until: float) -> float:
+    """Seconds :func:`make_drivable` may take to finish by ``until`` (a
+    :func:`time.perf_counter` time), within :data:`DRIVABLE_MIN_S` and :data:`DRIVABLE_BUDGET_S`."""
+    return max(DRIVABLE_MIN_S, min(DRIVABLE_BUDGET_S, until - time.perf_counter()))
+
+
 MAX_TRIM_M = 40.0
 """Most work given up at each end of a connection to make it drivable, metres."""
 TRIM_STEPS = 5
@@ -748,9 +755,8 @@ def _fewest_sharp(
 
     def drivable(cp: CellPlan) -> tuple[int, float, CellPlan]:
         cp = _repair(cp, tg, workable, machine, step)[0]
-        budget = min(DRIVABLE_BUDGET_S, deadline - time.perf_counter())
         drivable_segments = make_drivable(
-            cp.segments, tg, machine, step, budget_s=max(DRIVABLE_MIN_S, budget)
+            cp.segments, tg, machine, step, budget_s=_mending_budget(deadline)
         )
         cp = replace(cp, segments=tuple(drivable_segments))
         return len(sharp_corners(cp.segments, r)), _covered([cp], cell, w), cp
@@ -759,7 +765,7 @@ def _fewest_sharp(
     if best[0] == 0 or fixed is not None:
         return best[2]
     floor = SHARP_TRADE_SHARE * best[1]
-    for angle in (None, _long_axis(cell)):
+    for angle in (None, long_axis(cell)):
         if time.perf_counter() > deadline:
             break
         cp = _plan_once(cell, angle, machine, options, region)
@@ -771,14 +777,6 @@ def _fewest_sharp(
         if best[0] == 0:
             break
     return best[2]
-
-
-def _long_axis(cell: Polygon) -> float:
-    """Direction of the longer side of the cell's minimum rotated rectangle, radians."""
-    xy = np.asarray(cell.minimum_rotated_rectangle.exterior.coords)
-    d = np.diff(xy[:3], axis=0)
-    k = int(np.argmax(np.hypot(d[:, 0], d[:, 1])))
-    return math.atan2(d[k, 1], d[k, 0])
 
 
 def _leaves(cp: CellPlan, region: Polygon, width_m: float) -> bool:
@@ -1213,8 +1211,8 @@ def plan_multicell(
             chosen, segments, counts, cells_strategy = c_chosen, c_segments, c_counts, "curved"
     repaired = int(counts.get("repaired", 0))
     skipped = float(counts.get("skipped", 0.0))
-    mending = min(DRIVABLE_BUDGET_S, t0 + MENDING_SHARE * effort_s - time.perf_counter())
-    segments = make_drivable(segments, tg, machine, step, budget_s=max(DRIVABLE_MIN_S, mending))
+    mending = _mending_budget(t0 + MENDING_SHARE * effort_s)
+    segments = make_drivable(segments, tg, machine, step, budget_s=mending)
 
     check = check_plan(field, machine, segments)
     problems = check.problems(field)

@@ -24,6 +24,7 @@ from agriplan.coverage.headlands import HeadlandPass, Headlands
 from agriplan.coverage.layout import CellLayout, TrackFrame
 from agriplan.coverage.ordering import Order, OrderProblem, solve_best, solve_boustrophedon
 from agriplan.coverage.turns import Curve, connect
+from agriplan.coverage.turns.curve import advance, sample_primitives
 from agriplan.coverage.types import (
     CoverageOptions,
     Objective,
@@ -70,7 +71,6 @@ def sample_curve(
     the last ending exactly at ``goal``."""
     out: list[Segment] = []
     pose = curve.start
-    from agriplan.coverage.turns.curve import advance, sample_primitives
 
     pieces = curve.pieces()
     for k, (rev, prims) in enumerate(pieces):

@@ -157,14 +157,14 @@ def _moved_inward(
     gives, and where it still crosses the W-area in one piece (pieces up to ``tiny`` m² do not
     count); unmoved when no move makes it longer."""
     y, a, b = track
-    x0, x1 = _x_range(w_area)
+    x0, _, x1, _ = w_area.bounds
     best = [track]
     for share in _INWARD_STEPS:
         move = share * 2.0 * half
         if move >= gap - 1e-6:
             break
         yy = y + sign * move
-        piece = shapely.intersection(shapely.box(x0, yy - half, x1, yy + half), w_area)
+        piece = shapely.intersection(shapely.box(x0 - 1.0, yy - half, x1 + 1.0, yy + half), w_area)
         parts = [g for g in getattr(piece, "geoms", [piece]) if g.area > tiny]
         if len(parts) != 1:
             continue
@@ -175,11 +175,6 @@ def _moved_inward(
     if longest <= max(0.0, b - a):
         return track
     return next(t for t in best if t[2] - t[1] >= KEEP_SHARE * longest)
-
-
-def _x_range(poly: Polygon) -> tuple[float, float]:
-    x0, _, x1, _ = poly.bounds
-    return x0 - 1.0, x1 + 1.0
 
 
 def _inside_extent(cell: Polygon, a: float, b: float, y: float, half: float) -> tuple[float, float]:

@@ -148,18 +148,7 @@ def sample_primitives(
     Each primitive of length L is cut into ``ceil(|L| / step_m)`` equal pieces (at least one);
     the points are its piece ends, after the start pose.
     """
-    _check_step(step_m)
-    steers = np.array([p[0] for p in primitives], dtype=np.int64)
-    lengths = np.array([p[1] for p in primitives], dtype=np.float64)
-    return _sample(
-        float(start.x),
-        float(start.y),
-        float(start.heading),
-        steers,
-        lengths,
-        float(radius),
-        float(step_m),
-    )
+    return Curve(start, radius, tuple(primitives)).sample(step_m)
 
 
 def _check_step(step_m: float) -> None:
