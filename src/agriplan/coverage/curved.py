@@ -21,6 +21,7 @@ import shapely.ops
 from shapely.geometry import LineString, Polygon
 from shapely.geometry.polygon import orient
 
+from agriplan.coverage.transit import TransitGraph
 from agriplan.coverage.types import (
     CellPlan,
     CoverageOptions,
@@ -39,6 +40,7 @@ __all__ = [
     "MAX_TURN_RAD",
     "SmoothBorder",
     "curved_tracks",
+    "drive_tracks",
     "find_smooth_border",
     "plan_cost",
     "plan_curved_cell",
@@ -190,45 +192,21 @@ def _work(line: LineString, index: int) -> Segment:
     return Segment(SegmentKind.WORK, line, h0, h1, True, False, index, "curved")
 
 
-def plan_curved_cell(
-    cell: Polygon,
+def drive_tracks(
+    items: list[tuple[LineString, TrackRole]],
     machine: Machine,
-    border: SmoothBorder,
-    options: CoverageOptions | None = None,
-    *,
-    region: Polygon | None = None,
-    headland_passes: int | None = None,
-) -> CellPlan | None:
-    """Cover ``cell`` with offset curves of ``border``; None when the turns do not fit.
-
-    Headland rings run all round the cell (their corners rounded to the turning radius), the
-    W-area inside them is worked by curved tracks in boustrophedon order; T-areas first for
-    harvest and spray, last for plough.
-    """
+    region: Polygon,
+    tg: TransitGraph | None = None,
+) -> tuple[list[Segment], list[Track]]:
+    """Work the lines of ``items`` in order, each as it runs (a headland ring re-started where
+    the machine is): a turn inside ``region`` between consecutive W-area tracks where one fits,
+    else a transit (``tg``, the transit graph of ``region``, built when not given)."""
     from agriplan.coverage.multicell import _chain, _curve_segments, _transit
     from agriplan.coverage.route import curve_inside
     from agriplan.coverage.transit import transit_graph
     from agriplan.coverage.turns import Curve, connect
 
-    options = options if options is not None else CoverageOptions()
     w, r = machine.width_m, machine.turn_radius_m
-    region = cell if region is None else region
-    passes = headland_passes
-    if passes is None:
-        passes = options.headland_passes
-    if passes is None:
-        passes = max(1, math.ceil((2.0 * r + w) / (2.0 * w)))
-    w_area = cell.buffer(-passes * w, join_style="mitre")
-    if w_area.is_empty or not isinstance(w_area, Polygon):
-        return None
-    tracks = curved_tracks(w_area, border.line, w)
-    if not tracks:
-        return None
-    rings = []
-    for k in range(passes):
-        inner = cell.buffer(-(k + 0.5) * w - r, join_style="mitre").buffer(r)
-        if isinstance(inner, Polygon) and not inner.is_empty:
-            rings.append(LineString(inner.exterior.coords))
     clear = region.buffer(-0.5 * w + 1e-6)
     shapely.prepare(clear)
     step = max(0.05, min(0.5, 0.25 * w))
@@ -236,18 +214,7 @@ def plan_curved_cell(
     def fits(curve: Curve) -> bool:
         return curve_inside(curve, clear, step)
 
-    tg = transit_graph(region, 0.5 * w)
-    w_items = []
-    for i, t in enumerate(tracks):
-        w_items.append((t if i % 2 == 0 else LineString(list(t.coords)[::-1]), TrackRole.WORKING))
-    h_items = [(ring, TrackRole.HEADLAND) for ring in rings]
-    items = h_items + w_items if options.work.headlands_first else w_items + h_items
-    if not options.work.headlands_first:
-        pass
-    elif w_items and h_items:
-        # end the headland block where the W-area starts: rings begin near the first track
-        first = np.asarray(w_items[0][0].coords[0])
-        items = [(_ring_from(ring, first), role) for ring, role in h_items] + w_items
+    tg = transit_graph(region, 0.5 * w) if tg is None else tg
     segments: list[Segment] = []
     out_tracks: list[Track] = []
     pose: Pose | None = None
@@ -271,6 +238,59 @@ def plan_curved_cell(
         out_tracks.append(Track(line, idx, role, 0))
         segments.append(_work(line, idx))
         pose = Pose(float(xy[-1, 0]), float(xy[-1, 1]), h1)
+    return segments, out_tracks
+
+
+def plan_curved_cell(
+    cell: Polygon,
+    machine: Machine,
+    border: SmoothBorder,
+    options: CoverageOptions | None = None,
+    *,
+    region: Polygon | None = None,
+    headland_passes: int | None = None,
+    tg: TransitGraph | None = None,
+) -> CellPlan | None:
+    """Cover ``cell`` with offset curves of ``border``; None when the turns do not fit.
+
+    Headland rings run all round the cell (their corners rounded to the turning radius), the
+    W-area inside them is worked by curved tracks in boustrophedon order; T-areas first for
+    harvest and spray, last for plough. ``tg``, the transit graph of ``region``, is built when
+    not given.
+    """
+    options = options if options is not None else CoverageOptions()
+    w, r = machine.width_m, machine.turn_radius_m
+    region = cell if region is None else region
+    passes = headland_passes
+    if passes is None:
+        passes = options.headland_passes
+    if passes is None:
+        passes = max(1, math.ceil((2.0 * r + w) / (2.0 * w)))
+    w_area = cell.buffer(-passes * w, join_style="mitre")
+    if w_area.is_empty or not isinstance(w_area, Polygon):
+        return None
+    tracks = curved_tracks(w_area, border.line, w)
+    if not tracks:
+        return None
+    rings = []
+    for k in range(passes):
+        inner = cell.buffer(-(k + 0.5) * w - r, join_style="mitre").buffer(r)
+        if isinstance(inner, Polygon) and not inner.is_empty:
+            rings.append(LineString(inner.exterior.coords))
+    w_items = []
+    for i, t in enumerate(tracks):
+        w_items.append((t if i % 2 == 0 else LineString(list(t.coords)[::-1]), TrackRole.WORKING))
+    h_items = [(ring, TrackRole.HEADLAND) for ring in rings]
+    items = h_items + w_items if options.work.headlands_first else w_items + h_items
+    if not options.work.headlands_first:
+        pass
+    elif w_items and h_items:
+        # end the headland block where the W-area starts: rings begin near the first track
+        first = np.asarray(w_items[0][0].coords[0])
+        items = [(_ring_from(ring, first), role) for ring, role in h_items] + w_items
+    segments, out_tracks = drive_tracks(items, machine, region, tg)
+    if not segments:
+        return None
     head = (
         tuple(cell.difference(w_area).geoms)
         if hasattr(cell.difference(w_area), "geoms")

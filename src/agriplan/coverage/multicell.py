@@ -10,8 +10,9 @@ with obstacles or shapes the tracks do not cross in one piece:
    the decomposition chose (short ordering time limits); then, while the time budget (most of
    ``effort_s``) lasts, the cells covered below 97 % (most unworked area first) are tried in
    plan_cell's own direction and cut further at their concave vertices; cells too small for
-   headlands are planned without them; for a machine that may reverse, a strip too narrow to
-   turn in is worked in shuttles (:mod:`agriplan.coverage.shuttle`); manoeuvres of a cell plan
+   headlands are planned without them; a narrow strip whose plan has places the machine cannot
+   drive is also worked along its length (:mod:`agriplan.coverage.strip`) and, for a machine
+   that may reverse, in shuttles (:mod:`agriplan.coverage.shuttle`); manoeuvres of a cell plan
    that would leave the workable area are replaced by safe transits;
 4. each cell is worked one of up to two ways (its own best, and entered where that one ends);
    the order of the cells and the way of each are chosen together
@@ -32,7 +33,7 @@ from __future__ import annotations
 import itertools
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -48,6 +49,7 @@ from agriplan.coverage.drivable import sharp_corner_segments, sharp_corners
 from agriplan.coverage.metrics import compute_metrics
 from agriplan.coverage.route import curve_inside, sample_curve
 from agriplan.coverage.shuttle import long_axis
+from agriplan.coverage.strip import plan_strip_cell
 from agriplan.coverage.transit import TransitGraph, shortest_transit, transit_graph
 from agriplan.coverage.turns.curve import Curve
 from agriplan.coverage.types import (
@@ -104,9 +106,16 @@ CELL_ORDERING_TIME_LIMIT_S = 0.02
 """Upper bound of the OR-Tools track-ordering time per cell plan, seconds."""
 CELL_ANGLE_SAMPLES = 24
 """Upper bound of the direction scan of a cell re-planned in its own direction (a fall-back)."""
-SHUTTLE_GAIN = 0.01
-"""A shuttle plan (in and back out along every track) replaces a cell's plan with turns only
-when it covers this share of the cell more (it drives every track twice)."""
+STRIP_WIDTHS = 1.5
+"""A cell whose mean width is under this many forward turns (2R + w) is also planned as a strip
+worked along its length (:mod:`agriplan.coverage.strip`)."""
+FIT_MARGIN = 0.01
+"""A cell plan of another kind (in shuttles, along a strip) replaces the cell's plan when it
+comes out this share of the cell ahead (:func:`_fitting`), or at most this far behind with
+fewer places the machine cannot drive."""
+MISFIT_TURNS = 2.0
+"""Work a place the machine cannot drive as planned is taken to cost, in forward turns
+(2R + w) of the working width: about what giving up work to drive it out takes."""
 MAX_UNREACHABLE_SHARE = 0.25
 """Cells cut off by a neck narrower than the implement are left out (reported as skipped) when
 they hold at most this share of the planned area; above it the field is two fields, and
@@ -659,28 +668,35 @@ def _plan_cell_robust(
     depth: int = 0,
     deadline: float = math.inf,
     first: list[CellPlan] | None = None,
+    tg: TransitGraph | None = None,
 ) -> list[CellPlan]:
     """plan_cell with fall-backs, keeping whatever covers the cell best.
 
     Tried in turn until the cell is covered to :data:`GOOD_CELL_COVERAGE`: the cell's sweep
     direction (chosen by the decomposition), plan_cell's own direction, and (up to two levels)
     the cell cut at its concave vertices (or in halves) with each piece planned the same way.
-    Cells too small for headlands are planned without them. No fall-back is started after
-    ``deadline`` (:func:`time.perf_counter` seconds) once the cell has a plan. ``first`` is the
-    result of the first try when it was already made (it is not made again).
+    Cells too small for headlands are planned without them. A narrow strip (:func:`_is_strip`)
+    whose plan has places the machine cannot drive is also worked along its length, whatever
+    the time (``tg``: the transit graph of ``region``); for a machine that may reverse, in
+    shuttles. No fall-back is started after ``deadline``
+    (:func:`time.perf_counter` seconds) once the cell has a plan. ``first`` is the result of
+    the first try when it was already made (it is not made again).
 
     Returns the plans of the cell (several when it had to be cut further); empty when the cell
     holds no track at all.
     """
     w = machine.width_m
+    narrow = fixed is None and _is_strip(cell, machine)
     tries: list[float | None] = [fixed] if fixed is not None else [angle, None]
     best: tuple[float, list[CellPlan]] = (0.0, [])
     if first is not None:
         best = (_covered(first, cell, w), list(first)) if first else best
         tries = tries[1:]
+    late = False
     for a in dict.fromkeys(tries):
         if best[1] and time.perf_counter() > deadline:
-            return best[1]
+            late = True
+            break
         cp = _plan_once(cell, a, machine, options, region)
         if cp is None:
             continue
@@ -688,21 +704,21 @@ def _plan_cell_robust(
         if got > best[0]:
             best = (got, [cp])
         if got >= GOOD_CELL_COVERAGE * cell.area and not (
-            machine.can_reverse and _leaves(cp, region, w)
+            (machine.can_reverse or narrow) and _misfits(cp, region, machine)
         ):
             return best[1]
+    if narrow and first is None:
+        # a strip worked along its length, turning at its ends (tried whatever the time: the
+        # plan worked across leaves every connection sharp)
+        strip = plan_strip_cell(cell, machine, options, region, tg)
+        best = _fitting(best, [strip], cell, region, machine)
+    if late:
+        return best[1]
     if machine.can_reverse:
-        # a strip too narrow to turn in: in and back out along every track; preferred too
-        # where the plan with turns has manoeuvres that leave the field
-        misfit = any(_leaves(p, region, w) for p in best[1])
-        for cp in _shuttles(cell, machine, region, fixed):
-            got = _covered([cp], cell, w)
-            margin = (-1.0 if misfit else 1.0) * SHUTTLE_GAIN * cell.area
-            if got > best[0] + margin:
-                best = (got, [cp])
-                misfit = False
-        if best[0] >= GOOD_CELL_COVERAGE * cell.area:
-            return best[1]
+        # a strip too narrow to turn in: in and back out along every track
+        best = _fitting(best, _shuttles(cell, machine, region, fixed), cell, region, machine)
+    if best[0] >= GOOD_CELL_COVERAGE * cell.area:
+        return best[1]
     if depth >= 2 or cell.area < 4 * (machine.turn_radius_m + w) ** 2:
         return best[1]
     if best[1] and time.perf_counter() > deadline:
@@ -724,9 +740,11 @@ def _plan_cell_robust(
         piece = piece.intersection(cell)
         for part in polygons_of(piece, min_area_m2=1e-6):
             out.extend(
-                _plan_cell_robust(part, None, fixed, machine, options, region, depth + 1, deadline)
+                _plan_cell_robust(
+                    part, None, fixed, machine, options, region, depth + 1, deadline, tg=tg
+                )
             )
-    if out and _covered(out, cell, w) > best[0]:
+    if out and _score(out, cell, region, machine) > _score(best[1], cell, region, machine):
         return out
     return best[1]
 
@@ -783,6 +801,60 @@ def _leaves(cp: CellPlan, region: Polygon, width_m: float) -> bool:
     """Whether a manoeuvre of ``cp`` sweeps outside ``region`` (it did not fit)."""
     moves = [s for s in cp.segments if s.kind is not SegmentKind.WORK]
     return bool(moves) and _violates(moves, region, 0.5 * width_m)
+
+
+def _fitting(
+    best: tuple[float, list[CellPlan]],
+    others: Iterable[CellPlan | None],
+    cell: Polygon,
+    region: Polygon,
+    machine: Machine,
+) -> tuple[float, list[CellPlan]]:
+    """``best`` (area covered, plans) or the first of ``others`` that beats it on
+    :func:`_score`: with the same or more places the machine cannot drive the other must come
+    out :data:`FIT_MARGIN` of the cell ahead, with fewer at most that far behind."""
+    bad = sum(_misfits(p, region, machine) for p in best[1])
+    score = _score(best[1], cell, region, machine)
+    for cp in others:
+        if cp is None:
+            continue
+        n = _misfits(cp, region, machine)
+        got = _score([cp], cell, region, machine)
+        if got > score + (1.0 if n >= bad else -1.0) * FIT_MARGIN * cell.area:
+            best, bad, score = (_covered([cp], cell, machine.width_m), [cp]), n, got
+    return best
+
+
+def _score(plans: Sequence[CellPlan], cell: Polygon, region: Polygon, machine: Machine) -> float:
+    """Area of ``cell`` the plans work, less :data:`MISFIT_TURNS` forward turns' width of work
+    for each place the machine cannot drive as planned (:func:`_misfits`), m²."""
+    w, r = machine.width_m, machine.turn_radius_m
+    lost = MISFIT_TURNS * (2.0 * r + w) * w
+    misfits = sum(_misfits(p, region, machine) for p in plans)
+    return _covered(plans, cell, w) - lost * misfits
+
+
+def _misfits(cp: CellPlan, region: Polygon, machine: Machine) -> int:
+    """How many places of ``cp`` the machine cannot drive as planned: manoeuvres that sweep
+    outside ``region`` (each to be replaced by a transit) and sharp corners."""
+    moves = [s.geometry for s in cp.segments if s.kind is not SegmentKind.WORK]
+    leaving = 0
+    if moves:
+        swept = shapely.buffer(
+            np.array(moves, dtype=object), 0.5 * machine.width_m, cap_style="flat", quad_segs=4
+        )
+        leaving = int((shapely.area(shapely.difference(swept, region)) > 0.01).sum())
+    return leaving + len(sharp_corners(cp.segments, machine.turn_radius_m))
+
+
+def _is_strip(cell: Polygon, machine: Machine) -> bool:
+    """Whether ``cell`` is a strip too narrow to be worked across (a forward turn needs
+    2R + w; worked across, its headlands would eat the tracks): its mean width, its area over
+    the length of its minimum rotated rectangle, is under :data:`STRIP_WIDTHS` turns."""
+    xy = np.asarray(cell.minimum_rotated_rectangle.exterior.coords)[:3, :2]
+    length = max(float(np.hypot(*(xy[1] - xy[0]))), float(np.hypot(*(xy[2] - xy[1]))))
+    turn = 2.0 * machine.turn_radius_m + machine.width_m
+    return length > 0 and cell.area / length < STRIP_WIDTHS * turn
 
 
 def _shuttles(
@@ -873,7 +945,9 @@ def _straight_route(
     skipped = 0.0
     # every cell planned once (fall-backs only where no plan comes out) ...
     per_cell = [
-        _plan_cell_robust(cell, angle, fixed, machine, options, drive_region, deadline=-math.inf)
+        _plan_cell_robust(
+            cell, angle, fixed, machine, options, drive_region, deadline=-math.inf, tg=tg
+        )
         for cell, angle in zip(deco.cells, deco.angles, strict=True)
     ]
     # ... then the budget goes to the fall-backs of the cells leaving the most area unworked
@@ -1266,6 +1340,10 @@ def _second_way(
     """The cell planned again, entered where its first plan ends (a mirror-image way)."""
     from agriplan.coverage.cell_plan import plan_cell
 
+    if cp.strategy is Strategy.STRIP:
+        # the same path driven the other way
+        back = reverse_segments(cp.segments)
+        return replace(cp, segments=back, start=back[0].start, end=back[-1].end)
     if cp.strategy is Strategy.SHUTTLE:
         from agriplan.coverage.shuttle import plan_shuttle_cell
 

@@ -109,6 +109,8 @@ class Strategy(enum.StrEnum):
     BOUSTROPHEDON = "boustrophedon"
     SHUTTLE = "shuttle"
     """A strip too narrow to turn in, worked in and back out (:mod:`agriplan.coverage.shuttle`)."""
+    STRIP = "strip"
+    """A strip too narrow to turn in, worked along its length (:mod:`agriplan.coverage.strip`)."""
 
 
 class TrackRole(enum.StrEnum):
@@ -303,10 +305,11 @@ class CoverageOptions:
             )
         if self.ordering is not None:
             object.__setattr__(self, "ordering", parse_enum(Strategy, self.ordering, "ordering"))
-            if self.ordering is Strategy.SHUTTLE:
+            if self.ordering in (Strategy.SHUTTLE, Strategy.STRIP):
                 raise InvalidInputError(
-                    "ordering 'shuttle' is not a track order (the planner uses it by itself for "
-                    "strips too narrow to turn in): use exact, ortools, geometric or boustrophedon"
+                    f"ordering '{self.ordering.value}' is not a track order (the planner uses it "
+                    "by itself for strips too narrow to turn in): use exact, ortools, geometric "
+                    "or boustrophedon"
                 )
         if not isinstance(self.allow_outside, bool):
             raise InvalidInputError(

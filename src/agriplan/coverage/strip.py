@@ -1,0 +1,187 @@
+"""A narrow strip worked along its length: tracks that follow one of its long sides.
+
+A strip narrower than a turn (an arm of a field, a neck between two of its parts) worked across
+has short tracks whose every connection is sharp: no manoeuvre of the turning radius fits
+between them. Worked along, it has a few long tracks that turn at its ends, in the cells it
+opens on. The tracks run between its two long sides, spread evenly across it, so a bent strip
+is followed as it bends and one that widens is still covered; it has no headlands.
+
+Lengths metres, angles radians.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import shapely
+from shapely.geometry import LineString, Polygon
+from shapely.geometry.polygon import orient
+from shapely.ops import substring
+
+from agriplan.coverage.curved import drive_tracks, plan_cost
+from agriplan.coverage.shuttle import long_axis
+from agriplan.coverage.transit import TransitGraph
+from agriplan.coverage.types import CellPlan, CoverageOptions, Strategy, TrackRole
+from agriplan.machine import Machine
+
+__all__ = ["ALONG_RAD", "long_sides", "plan_strip_cell", "strip_tracks"]
+
+ALONG_RAD = math.radians(35.0)
+"""Most an edge may turn away from the strip's long axis and still belong to a long side."""
+
+INSET_MARGIN_M = 1e-3
+"""Beyond half a width, how far the outer tracks keep from the sides (the chords of the offset
+arcs pass inside them), metres."""
+QUAD_SEGS = 64
+"""Chords per quarter circle of the offset curves and insets (their sag stays under 0.1 mm for
+a half width of 1.5 m)."""
+
+
+def long_sides(cell: Polygon) -> tuple[LineString, ...]:
+    """The runs of the cell's outer ring along its long axis, longest first.
+
+    A run is a chain of consecutive edges each within :data:`ALONG_RAD` of the long axis of
+    the cell's minimum rotated rectangle (:func:`agriplan.coverage.shuttle.long_axis`).
+    """
+    axis = long_axis(cell)
+    xy = np.asarray(orient(cell, 1.0).exterior.coords)[:-1, :2]
+    n = len(xy)
+    d = np.roll(xy, -1, axis=0) - xy
+    off = (np.arctan2(d[:, 1], d[:, 0]) - axis) % math.pi
+    along = np.minimum(off, math.pi - off) <= ALONG_RAD
+    if along.all() or not along.any():
+        return ()
+    first = int(np.argmin(along))  # an edge across: runs never wrap past it
+    runs: list[list[int]] = []
+    run: list[int] = []
+    for k in [*np.roll(np.arange(n), -first).tolist(), first]:
+        if along[k]:
+            run.append(k)
+        elif run:
+            runs.append(run)
+            run = []
+    sides = [LineString(xy[[*r, (r[-1] + 1) % n]]) for r in runs]
+    return tuple(sorted(sides, key=lambda s: -s.length))
+
+
+def strip_tracks(cell: Polygon, region: Polygon, width_m: float) -> tuple[LineString, ...]:
+    """Tracks between the strip's two longest sides (:func:`long_sides`), first side first.
+
+    The outer tracks run half a width inside the sides (their offset curves); the others are
+    spread evenly between them, as few as leave no gap wider than ``width_m`` where the strip
+    is widest, so every track bends as the sides do. Tracks are carried on straight to the
+    strip's ends and clipped to the cell kept half a width inside ``region`` (the longest piece
+    of each is kept).
+    """
+    sides = long_sides(cell)
+    if len(sides) < 2:
+        return ()
+    axis = long_axis(cell)
+    u_dir = np.array([math.cos(axis), math.sin(axis)])
+    inset = 0.5 * width_m + INSET_MARGIN_M
+    walls = [_wall(_inward(side, cell, inset), u_dir) for side in sides[:2]]
+    if any(len(u) < 2 for _, u in walls):
+        return ()
+    (xa, ua), (xb, ub) = walls
+    lo, hi = max(ua[0], ub[0]), min(ua[-1], ub[-1])
+    if hi - lo < width_m:
+        return ()
+    u = np.unique(np.clip(np.concatenate([ua, ub]), lo, hi))
+    pa = np.column_stack([np.interp(u, ua, xa[:, 0]), np.interp(u, ua, xa[:, 1])])
+    pb = np.column_stack([np.interp(u, ub, xb[:, 0]), np.interp(u, ub, xb[:, 1])])
+    gap = float(np.hypot(*(pb - pa).T).max())
+    n = 1 + max(1, math.ceil(gap / width_m - 1e-9))
+    # the outer tracks lie half the margin inside the edge of where tracks are kept
+    keep = cell.intersection(region.buffer(-inset + 0.5 * INSET_MARGIN_M, quad_segs=QUAD_SEGS))
+    inside = region.buffer(1e-6)
+    shapely.prepare(inside)
+    reach = float(cell.length)
+    out = []
+    for i in range(n):
+        mid = pa + (i / (n - 1)) * (pb - pa)
+        ends = [mid[0] - reach * u_dir, *mid, mid[-1] + reach * u_dir]
+        piece = LineString(ends).intersection(keep)
+        lines = [g for g in getattr(piece, "geoms", [piece]) if isinstance(g, LineString)]
+        lines = [g for g in lines if g.length > width_m]
+        if lines:
+            line = _square_ends(max(lines, key=lambda g: g.length), inside, 0.5 * width_m)
+            if line is not None:
+                out.append(line)
+    return tuple(out)
+
+
+def _square_ends(line: LineString, inside: Polygon, half: float) -> LineString | None:
+    """``line`` shortened at each end until the corners of the implement there (half a width
+    either side) are ``inside`` (an end that meets a side of the field at a slant); None when
+    under a width would be left."""
+    start, stop = 0.0, line.length
+    for at_end in (False, True):
+        for _ in range(20):
+            d = stop if at_end else start
+            p = line.interpolate(d)
+            q = line.interpolate(d - 0.01 if at_end else d + 0.01)
+            ux, uy = (p.x - q.x, p.y - q.y) if at_end else (q.x - p.x, q.y - p.y)
+            norm = math.hypot(ux, uy) or 1.0
+            nx, ny = -uy / norm * half, ux / norm * half
+            if shapely.contains_xy(inside, [p.x + nx, p.x - nx], [p.y + ny, p.y - ny]).all():
+                break
+            if at_end:
+                stop -= 0.1 * half
+            else:
+                start += 0.1 * half
+    if stop - start < 2.0 * half:
+        return None
+    return substring(line, start, stop)
+
+
+def _inward(side: LineString, cell: Polygon, distance: float) -> LineString:
+    """``side`` offset by ``distance`` into the cell (the longest piece)."""
+    probe = [side.offset_curve(d).intersection(cell).length for d in (distance, -distance)]
+    off = side.offset_curve(distance if probe[0] >= probe[1] else -distance, quad_segs=QUAD_SEGS)
+    lines = [g for g in getattr(off, "geoms", [off]) if isinstance(g, LineString)]
+    return max(lines, key=lambda g: g.length)
+
+
+def _wall(line: LineString, u_dir: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Points of ``line`` ordered along ``u_dir`` and their coordinate along it (strictly
+    increasing: points that would turn back are dropped)."""
+    xy = np.asarray(line.coords)[:, :2]
+    u = xy @ u_dir
+    if u[-1] < u[0]:
+        xy, u = xy[::-1], u[::-1]
+    ahead = np.concatenate([[True], u[1:] > np.maximum.accumulate(u)[:-1]])
+    return xy[ahead], u[ahead]
+
+
+def plan_strip_cell(
+    cell: Polygon,
+    machine: Machine,
+    options: CoverageOptions,
+    region: Polygon,
+    tg: TransitGraph | None = None,
+) -> CellPlan | None:
+    """The cell worked along its length (:func:`strip_tracks`) in boustrophedon order, turns
+    and transits anywhere in ``region`` (``tg`` its transit graph); None when no track comes
+    out."""
+    tracks = strip_tracks(cell, region, machine.width_m)
+    if not tracks:
+        return None
+    items = [
+        (t if i % 2 == 0 else LineString(list(t.coords)[::-1]), TrackRole.WORKING)
+        for i, t in enumerate(tracks)
+    ]
+    segments, out_tracks = drive_tracks(items, machine, region, tg)
+    return CellPlan(
+        cell=cell,
+        headlands=(),
+        tracks=tuple(out_tracks),
+        segments=tuple(segments),
+        start=segments[0].start,
+        end=segments[-1].end,
+        strategy=Strategy.STRIP,
+        cost=plan_cost(segments, options.objective),
+        angle_rad=long_axis(cell),
+        headland_passes=0,
+        working_area=cell,
+    )

@@ -1,0 +1,119 @@
+"""A narrow strip worked along its length (agriplan.coverage.strip)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import shapely
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from shapely.geometry import Polygon, box
+
+from agriplan.coverage import plan_coverage
+from agriplan.coverage.drivable import sharp_corners
+from agriplan.coverage.metrics import robust_union, swept_area
+from agriplan.coverage.strip import long_sides, plan_strip_cell, strip_tracks
+from agriplan.coverage.types import CoverageOptions, SegmentKind, Strategy
+from agriplan.geo import Field
+from agriplan.machine import Machine
+
+from .checks import assert_path_continuous, max_curvature
+
+FORWARD = Machine(width_m=3.0, turn_radius_m=5.0)
+
+
+def _bent_strip(headings_deg: list[float], widths: list[float], edge_m: float) -> Polygon:
+    """A strip along a polyline of the given edge headings, as wide as ``widths`` at its
+    vertices (half each side)."""
+    return _strip_and_axis(headings_deg, widths, edge_m)[0]
+
+
+def _strip_and_axis(
+    headings_deg: list[float], widths: list[float], edge_m: float
+) -> tuple[Polygon, np.ndarray]:
+    t = np.radians(headings_deg)
+    steps = edge_m * np.column_stack([np.cos(t), np.sin(t)])
+    mid = np.vstack([[0.0, 0.0], np.cumsum(steps, axis=0)])
+    # the normal at each vertex: mean of the normals of the edges meeting there
+    h = np.concatenate([[t[0]], 0.5 * (t[:-1] + t[1:]), [t[-1]]])
+    normal = np.column_stack([-np.sin(h), np.cos(h)])
+    half = 0.5 * np.asarray(widths)[:, None]
+    left, right = mid + half * normal, mid - half * normal
+    return Polygon(np.vstack([left, right[::-1]])), mid
+
+
+strips = st.integers(3, 6).flatmap(
+    lambda n: st.tuples(
+        st.lists(st.floats(-12.0, 12.0), min_size=n, max_size=n),
+        st.lists(st.floats(6.0, 14.0), min_size=n + 1, max_size=n + 1),
+        st.floats(15.0, 30.0),
+    )
+)
+
+
+@settings(max_examples=40, deadline=None)
+@given(strips)
+def test_strip_tracks_stay_inside_and_leave_no_gap(args) -> None:
+    headings, widths, edge = args
+    strip, axis = _strip_and_axis(headings, widths, edge)
+    tracks = strip_tracks(strip, strip, 3.0)
+    assert tracks
+    sweep = shapely.union_all(shapely.buffer(list(tracks), 1.5, cap_style="flat"))
+    # nothing swept off the strip (the tracks keep half a width inside it)
+    assert sweep.difference(strip).area < 1e-3
+    # the strip is covered but for its ends, cut square to its first and last edges
+    ends = shapely.MultiPoint([axis[0], axis[-1]]).buffer(max(widths))
+    body = strip.difference(ends)
+    assert sweep.intersection(body).area >= 0.99 * body.area
+    # no more tracks than the widest place needs, plus one
+    assert len(tracks) <= math.ceil(max(widths) / 3.0) + 1
+
+
+def test_the_long_sides_of_a_strip_are_its_walls() -> None:
+    strip = _bent_strip([0.0, 8.0, -5.0], [10.0, 12.0, 11.0, 10.0], 30.0)
+    sides = long_sides(strip)
+    assert len(sides) == 2
+    # each wall runs the whole strip: about three edges of 30 m
+    assert all(80.0 < s.length < 100.0 for s in sides)
+    assert [s.length for s in long_sides(box(0, 0, 40, 10))] == [40.0, 40.0]
+
+
+def _dumbbell() -> tuple[Field, Polygon]:
+    """Two 100 m squares joined by a bent corridor 12 m wide and 80 m long: no forward turn of
+    R = 5 m with a 3 m implement (2R + w = 13 m) fits across the corridor."""
+    corridor = _bent_strip([75.0, 85.0, 95.0], [12.0] * 4, 30.0).buffer(0)
+    corridor = shapely.affinity.translate(corridor, 50.0, 95.0)  # y from 95 to about 183
+    field = box(0, 0, 100, 100).union(box(0, 175, 100, 275)).union(corridor)
+    return Field(field.buffer(0)), corridor
+
+
+def test_a_corridor_is_worked_along_its_length_turning_in_the_fields_it_joins() -> None:
+    field, corridor = _dumbbell()
+    plan = plan_coverage(field, FORWARD)
+    strips = [cp for cp in plan.cell_plans if cp.strategy is Strategy.STRIP]
+    assert strips, "the corridor is planned as a strip"
+    assert_path_continuous(plan.segments)
+    assert all(
+        max_curvature(s) <= (1 + 1e-6) / 5.0 for s in plan.segments if s.kind is SegmentKind.TURN
+    )
+    assert plan.metrics.outside_area_m2 < 0.05
+    inner = corridor.intersection(box(0, 110, 100, 165))  # the corridor away from its mouths
+    work = [s for s in plan.segments if s.kind is SegmentKind.WORK]
+    covered = robust_union(swept_area(work, 3.0)).intersection(inner).area
+    assert covered >= 0.99 * inner.area
+    # the turns of the strip fit at its mouths: no corner the machine must stop at in it
+    in_corridor = [
+        p for p in sharp_corners(plan.segments, 5.0) if inner.contains(shapely.Point(p[:2]))
+    ]
+    assert in_corridor == []
+
+
+def test_a_strip_plan_works_every_track_once() -> None:
+    field, corridor = _dumbbell()
+    cell = corridor.intersection(box(0, 100, 100, 175))
+    plan = plan_strip_cell(cell, FORWARD, CoverageOptions(), field.boundary)
+    assert plan is not None and plan.strategy is Strategy.STRIP
+    work = [s for s in plan.segments if s.kind is SegmentKind.WORK]
+    assert sorted(s.track for s in work) == list(range(len(plan.tracks)))
+    assert_path_continuous(plan.segments)
