@@ -1,4 +1,4 @@
-"""A narrow strip worked along its length: tracks that follow one of its long sides.
+"""A narrow strip worked along its length: tracks between its two long sides.
 
 A strip narrower than a turn (an arm of a field, a neck between two of its parts) worked across
 has short tracks whose every connection is sharp: no manoeuvre of the turning radius fits
@@ -66,7 +66,8 @@ def long_sides(cell: Polygon) -> tuple[LineString, ...]:
 
 
 def strip_tracks(cell: Polygon, region: Polygon, width_m: float) -> tuple[LineString, ...]:
-    """Tracks between the strip's two longest sides (:func:`long_sides`), first side first.
+    """Tracks between the strip's longest side and the longest one facing it across the strip
+    (:func:`long_sides`), the first side's first.
 
     The outer tracks run half a width inside the sides (their offset curves); the others are
     spread evenly between them, as few as leave no gap wider than ``width_m`` where the strip
@@ -74,13 +75,13 @@ def strip_tracks(cell: Polygon, region: Polygon, width_m: float) -> tuple[LineSt
     strip's ends and clipped to the cell kept half a width inside ``region`` (the longest piece
     of each is kept).
     """
-    sides = long_sides(cell)
-    if len(sides) < 2:
-        return ()
     axis = long_axis(cell)
     u_dir = np.array([math.cos(axis), math.sin(axis)])
+    pair = _facing_sides(cell, long_sides(cell), u_dir)
+    if pair is None:
+        return ()
     inset = 0.5 * width_m + INSET_MARGIN_M
-    walls = [_wall(_inward(side, cell, inset), u_dir) for side in sides[:2]]
+    walls = [_wall(_inward(side, cell, inset), u_dir) for side in pair]
     if any(len(u) < 2 for _, u in walls):
         return ()
     (xa, ua), (xb, ub) = walls
@@ -133,6 +134,19 @@ def _square_ends(line: LineString, inside: Polygon, half: float) -> LineString |
     if stop - start < 2.0 * half:
         return None
     return substring(line, start, stop)
+
+
+def _facing_sides(
+    cell: Polygon, sides: tuple[LineString, ...], u_dir: np.ndarray
+) -> tuple[LineString, LineString] | None:
+    """The longest of ``sides`` and the longest on the other side of the cell's long axis."""
+    if len(sides) < 2:
+        return None
+    c = np.asarray(cell.centroid.coords[0])
+    normal = np.array([-u_dir[1], u_dir[0]])
+    side_of = [float((np.asarray(s.coords)[:, :2].mean(axis=0) - c) @ normal) for s in sides]
+    facing = [s for s, v in zip(sides[1:], side_of[1:], strict=True) if v * side_of[0] < 0]
+    return (sides[0], facing[0]) if facing else None
 
 
 def _inward(side: LineString, cell: Polygon, distance: float) -> LineString:
