@@ -161,10 +161,15 @@ def test_cover_reverse_works_corners_square_unless_told_to_round_them(field_file
 
 
 def test_cover_warns_of_sharp_corners_and_marks_them_in_the_geojson(tmp_path) -> None:
-    from pathlib import Path
+    import geopandas as gpd
+    from shapely.geometry import box
 
-    field = Path(__file__).resolve().parents[2] / "examples" / "fields" / "ee_field_130.wkt"
-    args = ["cover", str(field), "--width", "3", "--turn-radius", "5"]
+    # a dead-end arm 6 m wide: a forward-only machine turning on 5 m cannot turn round in it
+    x, y = 500_000, 6_000_000
+    field = box(x, y, x + 120, y + 80).union(box(x - 60, y + 20, x + 0.5, y + 26))
+    path = tmp_path / "arm.geojson"
+    gpd.GeoDataFrame({"id": [1]}, geometry=[field], crs=32632).to_file(path)
+    args = ["cover", str(path), "--width", "3", "--turn-radius", "5"]
     out = tmp_path / "plan.geojson"
     # one run (the planner's time budget may make two runs differ)
     metrics = json.loads(runner.invoke(app, [*args, "--json", "-o", str(out)]).stdout)
@@ -172,7 +177,7 @@ def test_cover_warns_of_sharp_corners_and_marks_them_in_the_geojson(tmp_path) ->
     text = runner.invoke(app, args)
     assert text.exit_code == 0, text.output
     sharp = metrics["sharp_corners"]
-    assert sharp > 0  # three obstacles close to the boundary: narrow gaps
+    assert sharp > 0
     assert "sharp corner(s) where no manoeuvre of radius 5 m fits" in " ".join(text.output.split())
     corners = [f for f in feats if f["properties"]["kind"] == "sharp_corner"]
     assert len(corners) == sharp

@@ -281,3 +281,28 @@ def test_p5_override_is_the_cost_of_entering_the_w_area() -> None:
     assert zero.cell_plans[0].cost <= plain.cost + 1e-6
     # the entry edge now costs 1e5 whatever track is entered first
     assert huge.cell_plans[0].cost == pytest.approx(zero.cell_plans[0].cost + 1e5)
+
+
+def test_an_arm_the_one_cell_plan_leaves_out_is_planned_as_a_cell_of_its_own() -> None:
+    # a 6 m wide dead-end arm along the tracks: one cell for the direction search, but the
+    # W-area keeps only its largest piece, so the one-cell plan leaves the arm unworked
+    machine = Machine(width_m=3.0, turn_radius_m=5.0)
+    arm = box(-60, 20, 0.5, 26)
+    field = Field(box(0, 0, 120, 80).union(arm))
+    one_cell = plan_cell(field.boundary, machine)
+    work = [s.geometry for s in one_cell.segments if s.kind is SegmentKind.WORK]
+    sweep = shapely.union_all(shapely.buffer(work, 1.5, cap_style="flat"))
+    assert sweep.intersection(arm).area < 0.5 * arm.area
+    plan = plan_coverage(field, machine)
+    work = [s.geometry for s in plan.segments if s.kind is SegmentKind.WORK]
+    sweep = shapely.union_all(shapely.buffer(work, 1.5, cap_style="flat"))
+    assert sweep.intersection(arm).area > 0.9 * arm.area
+    assert plan.metrics.coverage_ratio > 0.985
+    # nothing outside but the chords of sampled arcs (the multi-cell safety check's tolerance)
+    assert plan.metrics.outside_area_m2 < 0.5
+    assert all(
+        math.dist(a.geometry.coords[-1], b.geometry.coords[0]) < 1e-6
+        for a, b in zip(plan.segments, plan.segments[1:], strict=False)
+    )
+    # turning round at the dead end is not possible going forward: marked, not hidden
+    assert plan.metrics.sharp_corners == len(sharp_corners(plan.segments, 5.0)) >= 1

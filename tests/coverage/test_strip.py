@@ -5,16 +5,18 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry import Polygon, box
 
-from agriplan.coverage import plan_coverage
 from agriplan.coverage.drivable import sharp_corners
 from agriplan.coverage.metrics import robust_union, swept_area
+from agriplan.coverage.multicell import _second_way, plan_multicell
 from agriplan.coverage.strip import long_sides, plan_strip_cell, strip_tracks
 from agriplan.coverage.types import CoverageOptions, SegmentKind, Strategy
+from agriplan.errors import InvalidInputError
 from agriplan.geo import Field
 from agriplan.machine import Machine
 
@@ -90,7 +92,8 @@ def _dumbbell() -> tuple[Field, Polygon]:
 
 def test_a_corridor_is_worked_along_its_length_turning_in_the_fields_it_joins() -> None:
     field, corridor = _dumbbell()
-    plan = plan_coverage(field, FORWARD)
+    # time enough for every fall-back (the corridor is cut out of the field by one of them)
+    plan = plan_multicell(field, FORWARD, effort_s=20.0)
     strips = [cp for cp in plan.cell_plans if cp.strategy is Strategy.STRIP]
     assert strips, "the corridor is planned as a strip"
     assert_path_continuous(plan.segments)
@@ -103,17 +106,42 @@ def test_a_corridor_is_worked_along_its_length_turning_in_the_fields_it_joins() 
     covered = robust_union(swept_area(work, 3.0)).intersection(inner).area
     assert covered >= 0.99 * inner.area
     # the turns of the strip fit at its mouths: no corner the machine must stop at in it
-    in_corridor = [
-        p for p in sharp_corners(plan.segments, 5.0) if inner.contains(shapely.Point(p[:2]))
-    ]
-    assert in_corridor == []
+    corners = [shapely.Point(p[:2]) for p in sharp_corners(plan.segments, 5.0)]
+    assert not any(inner.contains(p) for p in corners)
 
 
-def test_a_strip_plan_works_every_track_once() -> None:
+def test_a_strip_plan_turns_where_it_may_and_its_second_way_drives_it_back() -> None:
     field, corridor = _dumbbell()
     cell = corridor.intersection(box(0, 100, 100, 175))
     plan = plan_strip_cell(cell, FORWARD, CoverageOptions(), field.boundary)
     assert plan is not None and plan.strategy is Strategy.STRIP
     work = [s for s in plan.segments if s.kind is SegmentKind.WORK]
-    assert sorted(s.track for s in work) == list(range(len(plan.tracks)))
-    assert_path_continuous(plan.segments)
+    covered = robust_union(swept_area(work, 3.0)).intersection(cell).area
+    assert covered >= 0.99 * cell.area
+    turns = [s for s in plan.segments if s.kind is SegmentKind.TURN]
+    assert turns and all(max_curvature(s) <= (1 + 1e-6) / 5.0 for s in turns)
+    # inside the field but for the chords between the sampled points of the arcs
+    assert all(s.geometry.buffer(1.5).difference(field.boundary).area < 0.01 for s in turns)
+    back = _second_way(plan, FORWARD, CoverageOptions(), field.boundary, None)
+    assert back is not None
+    # from where the first way ends to where it starts, facing the other way
+    assert (back.start.x, back.start.y) == pytest.approx((plan.end.x, plan.end.y))
+    assert (back.end.x, back.end.y) == pytest.approx((plan.start.x, plan.start.y))
+    assert math.cos(back.start.heading - plan.end.heading) == pytest.approx(-1.0)
+    assert_path_continuous(back.segments)
+    worked = sorted(
+        round(s.geometry.length, 6) for s in back.segments if s.kind is SegmentKind.WORK
+    )
+    assert worked == sorted(round(s.geometry.length, 6) for s in work)
+
+
+def test_cells_without_two_facing_sides_give_no_strip() -> None:
+    # a triangle, a square (no long axis to speak of: every side belongs to a run) and a sliver
+    for cell in (Polygon([(0, 0), (40, 0), (20, 5)]), box(0, 0, 2, 2), box(0, 0, 50, 2.9)):
+        assert strip_tracks(cell, cell, 3.0) == ()
+        assert plan_strip_cell(cell, FORWARD, CoverageOptions(), cell) is None
+
+
+def test_strip_is_not_a_track_order_a_user_can_force() -> None:
+    with pytest.raises(InvalidInputError, match="strip"):
+        CoverageOptions(ordering="strip")

@@ -35,6 +35,7 @@ import math
 import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, replace
+from functools import cached_property
 
 import numpy as np
 import shapely
@@ -113,7 +114,7 @@ FIT_MARGIN = 0.01
 """A cell plan of another kind (in shuttles, along a strip) replaces the cell's plan when it
 comes out this share of the cell ahead (:func:`_fitting`), or at most this far behind with
 fewer places the machine cannot drive."""
-MISFIT_TURNS = 2.0
+MISFIT_TURNS = 1.0
 """Work a place the machine cannot drive as planned is taken to cost, in forward turns
 (2R + w) of the working width: about what giving up work to drive it out takes."""
 MAX_UNREACHABLE_SHARE = 0.25
@@ -676,9 +677,11 @@ def _plan_cell_robust(
     direction (chosen by the decomposition), plan_cell's own direction, and (up to two levels)
     the cell cut at its concave vertices (or in halves) with each piece planned the same way.
     Cells too small for headlands are planned without them. A narrow strip (:func:`_is_strip`)
-    whose plan has places the machine cannot drive is also worked along its length, whatever
-    the time (``tg``: the transit graph of ``region``); for a machine that may reverse, in
-    shuttles. No fall-back is started after ``deadline``
+    whose plan has places the machine cannot drive is also worked along its length, when the
+    cell is first planned (``tg``: the transit graph of ``region``); for a machine that may
+    reverse, in shuttles. Plans of a narrow strip, and a cell against its pieces, are judged by
+    their score (:class:`_Judged`: the area worked, less the work each place the machine cannot
+    drive costs); others by the area worked. No fall-back is started after ``deadline``
     (:func:`time.perf_counter` seconds) once the cell has a plan. ``first`` is the result of
     the first try when it was already made (it is not made again).
 
@@ -688,41 +691,39 @@ def _plan_cell_robust(
     w = machine.width_m
     narrow = fixed is None and _is_strip(cell, machine)
     tries: list[float | None] = [fixed] if fixed is not None else [angle, None]
-    best: tuple[float, list[CellPlan]] = (0.0, [])
+    best = _judge(first or [], cell, region, machine)
     if first is not None:
-        best = (_covered(first, cell, w), list(first)) if first else best
         tries = tries[1:]
     late = False
     for a in dict.fromkeys(tries):
-        if best[1] and time.perf_counter() > deadline:
+        if best.plans and time.perf_counter() > deadline:
             late = True
             break
         cp = _plan_once(cell, a, machine, options, region)
         if cp is None:
             continue
-        got = _covered([cp], cell, w)
-        if got > best[0]:
-            best = (got, [cp])
-        if got >= GOOD_CELL_COVERAGE * cell.area and not (
-            (machine.can_reverse or narrow) and _misfits(cp, region, machine)
+        got = _judge([cp], cell, region, machine)
+        # a narrow strip is judged by what the machine can drive too (it may be worked along)
+        if (got.score if narrow else got.covered) > (best.score if narrow else best.covered):
+            best = got
+        if got.covered >= GOOD_CELL_COVERAGE * cell.area and not (
+            (machine.can_reverse or narrow) and got.misfits
         ):
-            return best[1]
+            return list(best.plans)
     if narrow and first is None:
-        # a strip worked along its length, turning at its ends (tried whatever the time: the
-        # plan worked across leaves every connection sharp)
-        strip = plan_strip_cell(cell, machine, options, region, tg)
-        best = _fitting(best, [strip], cell, region, machine)
+        # a strip worked along its length, turning at its ends
+        best = _fitting(best, [_strip_plan(cell, machine, options, region, tg)], region, machine)
     if late:
-        return best[1]
+        return list(best.plans)
     if machine.can_reverse:
         # a strip too narrow to turn in: in and back out along every track
-        best = _fitting(best, _shuttles(cell, machine, region, fixed), cell, region, machine)
-    if best[0] >= GOOD_CELL_COVERAGE * cell.area:
-        return best[1]
+        best = _fitting(best, _shuttles(cell, machine, region, fixed), region, machine)
+    if best.covered >= GOOD_CELL_COVERAGE * cell.area:
+        return list(best.plans)
     if depth >= 2 or cell.area < 4 * (machine.turn_radius_m + w) ** 2:
-        return best[1]
-    if best[1] and time.perf_counter() > deadline:
-        return best[1]
+        return list(best.plans)
+    if best.plans and time.perf_counter() > deadline:
+        return list(best.plans)
     pieces, _ = split_concave(
         cell.simplify(max(0.5, 0.5 * w)) if depth == 0 else cell, min_solidity=0.95
     )
@@ -744,9 +745,9 @@ def _plan_cell_robust(
                     part, None, fixed, machine, options, region, depth + 1, deadline, tg=tg
                 )
             )
-    if out and _score(out, cell, region, machine) > _score(best[1], cell, region, machine):
+    if out and _judge(out, cell, region, machine).score > best.score:
         return out
-    return best[1]
+    return list(best.plans)
 
 
 def _fewest_sharp(
@@ -803,35 +804,49 @@ def _leaves(cp: CellPlan, region: Polygon, width_m: float) -> bool:
     return bool(moves) and _violates(moves, region, 0.5 * width_m)
 
 
+@dataclass(frozen=True)
+class _Judged:
+    """Plans of a cell judged: the area of the cell they work and, worked out when first asked
+    for, the places the machine cannot drive as planned (:func:`_misfits`) and the score that
+    weighs the two (the area less :data:`MISFIT_TURNS` forward turns' width of work, 2R + w
+    wide, for each such place), m²."""
+
+    plans: tuple[CellPlan, ...]
+    cell: Polygon
+    region: Polygon
+    machine: Machine
+    covered: float
+
+    @cached_property
+    def misfits(self) -> int:
+        return sum(_misfits(p, self.region, self.machine) for p in self.plans)
+
+    @cached_property
+    def score(self) -> float:
+        w, r = self.machine.width_m, self.machine.turn_radius_m
+        return self.covered - MISFIT_TURNS * (2.0 * r + w) * w * self.misfits
+
+
+def _judge(plans: Sequence[CellPlan], cell: Polygon, region: Polygon, machine: Machine) -> _Judged:
+    """``plans`` judged (:class:`_Judged`)."""
+    covered = _covered(plans, cell, machine.width_m) if plans else 0.0
+    return _Judged(tuple(plans), cell, region, machine, covered)
+
+
 def _fitting(
-    best: tuple[float, list[CellPlan]],
-    others: Iterable[CellPlan | None],
-    cell: Polygon,
-    region: Polygon,
-    machine: Machine,
-) -> tuple[float, list[CellPlan]]:
-    """``best`` (area covered, plans) or the first of ``others`` that beats it on
-    :func:`_score`: with the same or more places the machine cannot drive the other must come
-    out :data:`FIT_MARGIN` of the cell ahead, with fewer at most that far behind."""
-    bad = sum(_misfits(p, region, machine) for p in best[1])
-    score = _score(best[1], cell, region, machine)
+    best: _Judged, others: Iterable[CellPlan | None], region: Polygon, machine: Machine
+) -> _Judged:
+    """``best``, or the best of ``others`` by score: one with the same or more places the
+    machine cannot drive must come out :data:`FIT_MARGIN` of the cell ahead, one with fewer at
+    most that far behind."""
+    margin = FIT_MARGIN * best.cell.area
     for cp in others:
         if cp is None:
             continue
-        n = _misfits(cp, region, machine)
-        got = _score([cp], cell, region, machine)
-        if got > score + (1.0 if n >= bad else -1.0) * FIT_MARGIN * cell.area:
-            best, bad, score = (_covered([cp], cell, machine.width_m), [cp]), n, got
+        got = _judge([cp], best.cell, region, machine)
+        if got.score > best.score + (margin if got.misfits >= best.misfits else -margin):
+            best = got
     return best
-
-
-def _score(plans: Sequence[CellPlan], cell: Polygon, region: Polygon, machine: Machine) -> float:
-    """Area of ``cell`` the plans work, less :data:`MISFIT_TURNS` forward turns' width of work
-    for each place the machine cannot drive as planned (:func:`_misfits`), m²."""
-    w, r = machine.width_m, machine.turn_radius_m
-    lost = MISFIT_TURNS * (2.0 * r + w) * w
-    misfits = sum(_misfits(p, region, machine) for p in plans)
-    return _covered(plans, cell, w) - lost * misfits
 
 
 def _misfits(cp: CellPlan, region: Polygon, machine: Machine) -> int:
@@ -845,6 +860,21 @@ def _misfits(cp: CellPlan, region: Polygon, machine: Machine) -> int:
         )
         leaving = int((shapely.area(shapely.difference(swept, region)) > 0.01).sum())
     return leaving + len(sharp_corners(cp.segments, machine.turn_radius_m))
+
+
+def _strip_plan(
+    cell: Polygon,
+    machine: Machine,
+    options: CoverageOptions,
+    region: Polygon,
+    tg: TransitGraph | None,
+) -> CellPlan | None:
+    """:func:`agriplan.coverage.strip.plan_strip_cell`; None where it cannot be driven (a
+    transit finds no way between two of its tracks)."""
+    try:
+        return plan_strip_cell(cell, machine, options, region, tg)
+    except AgriplanError:
+        return None
 
 
 def _is_strip(cell: Polygon, machine: Machine) -> bool:
@@ -969,6 +999,7 @@ def _straight_route(
             drive_region,
             deadline=deadline,
             first=per_cell[k],
+            tg=tg,
         )
     for k, (cell, got) in enumerate(zip(deco.cells, per_cell, strict=True)):
         if len(got) == 1 and time.perf_counter() < deadline:
@@ -1093,7 +1124,7 @@ def _curved_candidate(
     border = find_smooth_border(region, min_radius_m=machine.turn_radius_m)
     if border is None:
         return None
-    cp = plan_curved_cell(region, machine, border, options, region=drive_region)
+    cp = plan_curved_cell(region, machine, border, options, region=drive_region, tg=tg)
     if cp is None:
         return None
     if small:

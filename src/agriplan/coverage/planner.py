@@ -2,7 +2,8 @@
 
 A field without obstacles that every track crosses in one piece is one cell and goes to
 :func:`agriplan.coverage.cell_plan.plan_cell`; any other field goes to
-:func:`agriplan.coverage.multicell.plan_multicell`, which cuts it into cells.
+:func:`agriplan.coverage.multicell.plan_multicell`, which cuts it into cells. A one-cell plan
+whose manoeuvres leave the field, or that leaves a part of it out, is planned in cells too.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from agriplan.coverage.direction import candidate_angles, fixed_direction
 from agriplan.coverage.metrics import compute_metrics
 from agriplan.coverage.types import CoverageOptions, CoveragePlan
 from agriplan.errors import (
+    AgriplanError,
     InfeasiblePlanError,
     InvalidFieldError,
     InvalidInputError,
@@ -32,6 +34,10 @@ OUTSIDE_TOLERANCE_M2 = 0.05
 """Area swept outside the boundary that counts as none (chords of sampled arcs), m²."""
 OUTSIDE_TOLERANCE_M2_PER_HA = 0.1
 """... plus this much per hectare of field, m²."""
+RETRY_COVERAGE = 0.97
+"""A one-cell plan covering less of the field than this is also planned in cells."""
+COVERAGE_GAIN = 0.005
+"""... and replaced by the plan in cells when that covers this share of the field more."""
 
 
 def is_single_cell(field: Field, machine: Machine, options: CoverageOptions) -> bool:
@@ -142,6 +148,13 @@ def plan_coverage(
             _refuse_outside(field, machine, metrics.outside_area_m2, cp.headland_passes, err)
         total = replace(plan.metrics, planning_time_s=time.perf_counter() - t0)
         return replace(plan, metrics=total)
+    if metrics.coverage_ratio < RETRY_COVERAGE:
+        # a part the cell's tracks leave out (an arm beyond the largest piece of the W-area):
+        # the multi-cell planner may plan it as a cell of its own
+        better = _planned_in_cells(field, machine, options, metrics.coverage_ratio, elapsed)
+        if better is not None:
+            total = replace(better.metrics, planning_time_s=time.perf_counter() - t0)
+            return replace(better, metrics=total)
     return CoveragePlan(
         field=field,
         machine=machine,
@@ -155,6 +168,21 @@ def plan_coverage(
         angle_rad=cp.angle_rad,
         cell_plans=(cp,),
     )
+
+
+def _planned_in_cells(
+    field: Field, machine: Machine, options: CoverageOptions, coverage: float, elapsed: float
+) -> CoveragePlan | None:
+    """The field planned by the multi-cell planner in the time left, when that covers
+    :data:`COVERAGE_GAIN` more than ``coverage``; None otherwise."""
+    from agriplan.coverage.multicell import DEFAULT_EFFORT_S, plan_multicell
+
+    effort = max(0.5 * DEFAULT_EFFORT_S, DEFAULT_EFFORT_S - elapsed)
+    try:
+        plan = plan_multicell(field, machine, options, effort_s=effort)
+    except AgriplanError:
+        return None
+    return plan if plan.metrics.coverage_ratio > coverage + COVERAGE_GAIN else None
 
 
 def _too_far_outside(field: Field, outside_m2: float) -> bool:

@@ -14,10 +14,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import shapely
 from shapely.geometry import LineString, Polygon
 from shapely.geometry.polygon import orient
-from shapely.ops import substring
 
 from agriplan.coverage.curved import drive_tracks, plan_cost
 from agriplan.coverage.shuttle import long_axis
@@ -81,7 +79,10 @@ def strip_tracks(cell: Polygon, region: Polygon, width_m: float) -> tuple[LineSt
     if pair is None:
         return ()
     inset = 0.5 * width_m + INSET_MARGIN_M
-    walls = [_wall(_inward(side, cell, inset), u_dir) for side in pair]
+    insets = [_inward(side, cell, inset) for side in pair]
+    if any(line is None for line in insets):
+        return ()
+    walls = [_wall(line, u_dir) for line in insets if line is not None]
     if any(len(u) < 2 for _, u in walls):
         return ()
     (xa, ua), (xb, ub) = walls
@@ -95,8 +96,6 @@ def strip_tracks(cell: Polygon, region: Polygon, width_m: float) -> tuple[LineSt
     n = 1 + max(1, math.ceil(gap / width_m - 1e-9))
     # the outer tracks lie half the margin inside the edge of where tracks are kept
     keep = cell.intersection(region.buffer(-inset + 0.5 * INSET_MARGIN_M, quad_segs=QUAD_SEGS))
-    inside = region.buffer(1e-6)
-    shapely.prepare(inside)
     reach = float(cell.length)
     out = []
     for i in range(n):
@@ -106,34 +105,8 @@ def strip_tracks(cell: Polygon, region: Polygon, width_m: float) -> tuple[LineSt
         lines = [g for g in getattr(piece, "geoms", [piece]) if isinstance(g, LineString)]
         lines = [g for g in lines if g.length > width_m]
         if lines:
-            line = _square_ends(max(lines, key=lambda g: g.length), inside, 0.5 * width_m)
-            if line is not None:
-                out.append(line)
+            out.append(max(lines, key=lambda g: g.length))
     return tuple(out)
-
-
-def _square_ends(line: LineString, inside: Polygon, half: float) -> LineString | None:
-    """``line`` shortened at each end until the corners of the implement there (half a width
-    either side) are ``inside`` (an end that meets a side of the field at a slant); None when
-    under a width would be left."""
-    start, stop = 0.0, line.length
-    for at_end in (False, True):
-        for _ in range(20):
-            d = stop if at_end else start
-            p = line.interpolate(d)
-            q = line.interpolate(d - 0.01 if at_end else d + 0.01)
-            ux, uy = (p.x - q.x, p.y - q.y) if at_end else (q.x - p.x, q.y - p.y)
-            norm = math.hypot(ux, uy) or 1.0
-            nx, ny = -uy / norm * half, ux / norm * half
-            if shapely.contains_xy(inside, [p.x + nx, p.x - nx], [p.y + ny, p.y - ny]).all():
-                break
-            if at_end:
-                stop -= 0.1 * half
-            else:
-                start += 0.1 * half
-    if stop - start < 2.0 * half:
-        return None
-    return substring(line, start, stop)
 
 
 def _facing_sides(
@@ -144,17 +117,21 @@ def _facing_sides(
         return None
     c = np.asarray(cell.centroid.coords[0])
     normal = np.array([-u_dir[1], u_dir[0]])
-    side_of = [float((np.asarray(s.coords)[:, :2].mean(axis=0) - c) @ normal) for s in sides]
+    side_of = [float((np.asarray(s.centroid.coords[0]) - c) @ normal) for s in sides]
     facing = [s for s, v in zip(sides[1:], side_of[1:], strict=True) if v * side_of[0] < 0]
     return (sides[0], facing[0]) if facing else None
 
 
-def _inward(side: LineString, cell: Polygon, distance: float) -> LineString:
-    """``side`` offset by ``distance`` into the cell (the longest piece)."""
+def _inward(side: LineString, cell: Polygon, distance: float) -> LineString | None:
+    """``side`` offset by ``distance`` into the cell (the longest piece); None when nothing
+    of it is left (a side shorter than the offset turns)."""
     probe = [side.offset_curve(d).intersection(cell).length for d in (distance, -distance)]
     off = side.offset_curve(distance if probe[0] >= probe[1] else -distance, quad_segs=QUAD_SEGS)
-    lines = [g for g in getattr(off, "geoms", [off]) if isinstance(g, LineString)]
-    return max(lines, key=lambda g: g.length)
+    lines = [
+        g for g in getattr(off, "geoms", [off]) if isinstance(g, LineString) and not g.is_empty
+    ]
+    lines = [g for g in lines if len(g.coords) >= 2]
+    return max(lines, key=lambda g: g.length) if lines else None
 
 
 def _wall(line: LineString, u_dir: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
