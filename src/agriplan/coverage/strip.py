@@ -163,6 +163,7 @@ def plan_strip_cell(
         for i, t in enumerate(tracks)
     ]
     segments, out_tracks = drive_tracks(items, machine, region, tg)
+    cost = plan_cost(segments, options.objective)
     return CellPlan(
         cell=cell,
         headlands=(),
@@ -171,8 +172,9 @@ def plan_strip_cell(
         start=segments[0].start,
         end=segments[-1].end,
         strategy=Strategy.STRIP,
-        cost=plan_cost(segments, options.objective),
+        cost=cost,
         angle_rad=long_axis(cell),
         headland_passes=0,
+        strategy_costs={Strategy.STRIP.value: cost},
         working_area=cell,
     )
