@@ -973,13 +973,25 @@ def _straight_route(
     w, r = machine.width_m, machine.turn_radius_m
     plans: list[CellPlan] = []
     skipped = 0.0
-    # every cell planned once (fall-backs only where no plan comes out) ...
-    per_cell = [
-        _plan_cell_robust(
-            cell, angle, fixed, machine, options, drive_region, deadline=-math.inf, tg=tg
+    # every cell planned once (fall-backs only where no plan comes out); the cells still to
+    # plan when the fall-backs' time is up keep the plain track order (the order searches take
+    # about half of a cell's planning), so that the plan comes out about on time ...
+    plain = replace(options, ordering=Strategy.BOUSTROPHEDON)
+    per_cell = []
+    for cell, angle in zip(deco.cells, deco.angles, strict=True):
+        late = options.ordering is None and time.perf_counter() > deadline
+        per_cell.append(
+            _plan_cell_robust(
+                cell,
+                angle,
+                fixed,
+                machine,
+                plain if late else options,
+                drive_region,
+                deadline=-math.inf,
+                tg=tg,
+            )
         )
-        for cell, angle in zip(deco.cells, deco.angles, strict=True)
-    ]
     # ... then the budget goes to the fall-backs of the cells leaving the most area unworked
     short = []
     for k, (cell, got) in enumerate(zip(deco.cells, per_cell, strict=True)):
