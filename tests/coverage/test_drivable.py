@@ -153,7 +153,7 @@ def test_a_narrow_neck_planned_across_is_planned_lengthwise_instead() -> None:
     neck = box(45, 0, 55, 60)
     tg = transit_graph(region, 1.5)
     across = mc._plan_once(neck, 0.0, machine, CoverageOptions(), region)
-    assert across is not None and mc._leaves(across, region, 3.0)
+    assert across is not None and mc._leaving(across, region, 3.0)
     repaired = mc._repair(across, tg, region, machine, 0.5)[0]
     assert sharp_corners(mc.make_drivable(repaired.segments, tg, machine, 0.5), 5.0)
     chosen = mc._fewest_sharp(

@@ -769,7 +769,7 @@ def _fewest_sharp(
     cell; one working under :data:`SHARP_TRADE_SHARE` of the first's area does not compete.
     Nothing more is started after ``deadline`` (:func:`time.perf_counter` seconds)."""
     w, r = machine.width_m, machine.turn_radius_m
-    if not _leaves(first, region, w):
+    if not _leaving(first, region, w):
         return first
 
     def drivable(cp: CellPlan) -> tuple[int, float, CellPlan]:
@@ -798,10 +798,15 @@ def _fewest_sharp(
     return best[2]
 
 
-def _leaves(cp: CellPlan, region: Polygon, width_m: float) -> bool:
-    """Whether a manoeuvre of ``cp`` sweeps outside ``region`` (it did not fit)."""
-    moves = [s for s in cp.segments if s.kind is not SegmentKind.WORK]
-    return bool(moves) and _violates(moves, region, 0.5 * width_m)
+def _leaving(cp: CellPlan, region: Polygon, width_m: float) -> int:
+    """How many manoeuvres of ``cp`` sweep outside ``region`` (they did not fit)."""
+    moves = [s.geometry for s in cp.segments if s.kind is not SegmentKind.WORK]
+    if not moves:
+        return 0
+    swept = shapely.buffer(
+        np.array(moves, dtype=object), 0.5 * width_m, cap_style="flat", quad_segs=4
+    )
+    return int((shapely.area(shapely.difference(swept, region)) > 0.01).sum())
 
 
 @dataclass(frozen=True)
@@ -852,13 +857,7 @@ def _fitting(
 def _misfits(cp: CellPlan, region: Polygon, machine: Machine) -> int:
     """How many places of ``cp`` the machine cannot drive as planned: manoeuvres that sweep
     outside ``region`` (each to be replaced by a transit) and sharp corners."""
-    moves = [s.geometry for s in cp.segments if s.kind is not SegmentKind.WORK]
-    leaving = 0
-    if moves:
-        swept = shapely.buffer(
-            np.array(moves, dtype=object), 0.5 * machine.width_m, cap_style="flat", quad_segs=4
-        )
-        leaving = int((shapely.area(shapely.difference(swept, region)) > 0.01).sum())
+    leaving = _leaving(cp, region, machine.width_m)
     return leaving + len(sharp_corners(cp.segments, machine.turn_radius_m))
 
 
