@@ -139,22 +139,19 @@ def plan_coverage(
     if not options.allow_outside and _too_far_outside(field, metrics.outside_area_m2):
         # the cell planner's manoeuvres do not all fit: the multi-cell planner replaces those
         # by safe transits (and may cut the field); refused only when it cannot either
-        from agriplan.coverage.multicell import DEFAULT_EFFORT_S, plan_multicell
+        from agriplan.coverage.multicell import plan_multicell
 
-        effort = max(0.5 * DEFAULT_EFFORT_S, DEFAULT_EFFORT_S - elapsed)
         try:
-            plan = plan_multicell(field, machine, options, effort_s=effort)
+            plan = plan_multicell(field, machine, options, effort_s=_effort_left(elapsed))
         except InfeasiblePlanError as err:
             _refuse_outside(field, machine, metrics.outside_area_m2, cp.headland_passes, err)
-        total = replace(plan.metrics, planning_time_s=time.perf_counter() - t0)
-        return replace(plan, metrics=total)
+        return _timed_from(plan, t0)
     if metrics.coverage_ratio < RETRY_COVERAGE:
         # a part the cell's tracks leave out (an arm beyond the largest piece of the W-area):
         # the multi-cell planner may plan it as a cell of its own
         better = _planned_in_cells(field, machine, options, metrics.coverage_ratio, elapsed)
         if better is not None:
-            total = replace(better.metrics, planning_time_s=time.perf_counter() - t0)
-            return replace(better, metrics=total)
+            return _timed_from(better, t0)
     return CoveragePlan(
         field=field,
         machine=machine,
@@ -175,14 +172,26 @@ def _planned_in_cells(
 ) -> CoveragePlan | None:
     """The field planned by the multi-cell planner in the time left, when that covers
     :data:`COVERAGE_GAIN` more than ``coverage``; None otherwise."""
-    from agriplan.coverage.multicell import DEFAULT_EFFORT_S, plan_multicell
+    from agriplan.coverage.multicell import plan_multicell
 
-    effort = max(0.5 * DEFAULT_EFFORT_S, DEFAULT_EFFORT_S - elapsed)
     try:
-        plan = plan_multicell(field, machine, options, effort_s=effort)
+        plan = plan_multicell(field, machine, options, effort_s=_effort_left(elapsed))
     except AgriplanError:
         return None
     return plan if plan.metrics.coverage_ratio > coverage + COVERAGE_GAIN else None
+
+
+def _effort_left(elapsed: float) -> float:
+    """Planning time aimed at for the multi-cell planner after ``elapsed`` seconds of the
+    one-cell planner (at least half the default)."""
+    from agriplan.coverage.multicell import DEFAULT_EFFORT_S
+
+    return max(0.5 * DEFAULT_EFFORT_S, DEFAULT_EFFORT_S - elapsed)
+
+
+def _timed_from(plan: CoveragePlan, t0: float) -> CoveragePlan:
+    """``plan`` with its planning time counted from ``t0`` (both planners' time)."""
+    return replace(plan, metrics=replace(plan.metrics, planning_time_s=time.perf_counter() - t0))
 
 
 def _too_far_outside(field: Field, outside_m2: float) -> bool:
