@@ -144,6 +144,7 @@ def transit_graph(
         simpler = free.simplify(margin_m * 0.5)
         if simpler.is_valid and not simpler.is_empty:
             free = simpler
+    shapely.prepare(free)  # every visibility test asks it again
     nodes = _concave_corners(free)
     g = nx.Graph()
     g.add_nodes_from(range(len(nodes)))
