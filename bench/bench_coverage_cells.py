@@ -7,7 +7,7 @@ group (single cell, non-convex, with holes) the medians and worst cases of cover
 workable area, overlap, non-working length, cells and planning time, and the failures. A parcel
 ending in an :class:`InfeasiblePlanError` that says no drivable plan exists is listed apart; any
 other error (an unsafe plan refused included) is a failure, and so is a returned plan that fails
-:func:`agriplan.coverage.multicell.check_plan` (``unsafe``: the single-cell path of
+:func:`agriplan.coverage.check.check_plan` (``unsafe``: the single-cell path of
 ``plan_coverage`` does not run that check itself).
 
 Groups: *with holes* (``n_holes > 0``), *non-convex* (area below 97 % of the convex hull's),
@@ -116,7 +116,7 @@ def _plan_one(args: tuple[str, int, str, object, object, int, str, bool]) -> dic
         rec["status"] = "failed"
         rec["error"] = f"{type(err).__name__}: {err}"
         return rec
-    from agriplan.coverage.multicell import check_plan
+    from agriplan.coverage.check import check_plan
 
     problems = check_plan(field, machine, plan.segments).problems(field)
     m = plan.metrics

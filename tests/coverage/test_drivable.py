@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from shapely.geometry import LineString
 
 from agriplan.coverage.drivable import DRIVE_TOLERANCE_M, sharp_corners
-from agriplan.coverage.multicell import _curve_segments
+from agriplan.coverage.driving import curve_segments
 from agriplan.coverage.turns import connect
 from agriplan.coverage.types import Pose, Segment, SegmentKind
 
@@ -80,7 +80,7 @@ def test_every_dubins_and_reeds_shepp_manoeuvre_is_drivable(
 ) -> None:
     curve, _ = connect(Pose(0, 0, h0), Pose(x, y, h1), radius, reverse, lambda c: True)
     step = max(0.05, min(0.5, 0.25 * radius))
-    segs = _curve_segments(curve, SegmentKind.TURN, step)
+    segs = curve_segments(curve, SegmentKind.TURN, step)
     assert sharp_corners(segs, radius) == []
 
 
@@ -91,7 +91,7 @@ def _work(xy: list[tuple[float, float]], heading: float, track: int) -> Segment:
 def _route_into_a_wall(region_x_max: float) -> tuple[list[Segment], object]:
     from shapely.geometry import box
 
-    from agriplan.coverage.multicell import _transit
+    from agriplan.coverage.driving import transit_segments
     from agriplan.coverage.transit import transit_graph
     from agriplan.machine import Machine
 
@@ -101,12 +101,12 @@ def _route_into_a_wall(region_x_max: float) -> tuple[list[Segment], object]:
     tg = transit_graph(region, 1.5)
     machine = Machine(3.0, 5.0)
     out, back = _work([(0, 0), (50, 0)], 0.0, 0), _work([(50, 3), (0, 3)], math.pi, 1)
-    link = _transit(tg, out.end, back.start, machine, 0.5)
+    link = transit_segments(tg, out.end, back.start, machine, 0.5)
     return [out, *link, back], (tg, machine)
 
 
 def test_make_drivable_gives_up_a_little_work_for_a_turn_that_fits() -> None:
-    from agriplan.coverage.multicell import MAX_TRIM_M, make_drivable
+    from agriplan.coverage.driving import MAX_TRIM_M, make_drivable
 
     route, (tg, machine) = _route_into_a_wall(52.0)
     assert sharp_corners(route, 5.0)  # as planned: a heading jump against the wall
@@ -128,7 +128,7 @@ def test_make_drivable_gives_up_a_little_work_for_a_turn_that_fits() -> None:
 def test_make_drivable_leaves_a_route_it_cannot_mend() -> None:
     from shapely.geometry import box
 
-    from agriplan.coverage.multicell import make_drivable
+    from agriplan.coverage.driving import make_drivable
     from agriplan.coverage.transit import transit_graph
 
     route, (_, machine) = _route_into_a_wall(52.0)
@@ -141,7 +141,8 @@ def test_make_drivable_leaves_a_route_it_cannot_mend() -> None:
 def test_a_narrow_neck_planned_across_is_planned_lengthwise_instead() -> None:
     from shapely.geometry import box
 
-    from agriplan.coverage import multicell as mc
+    from agriplan.coverage import cell_choice
+    from agriplan.coverage.driving import make_drivable, repair_manoeuvres
     from agriplan.coverage.transit import transit_graph
     from agriplan.coverage.types import CoverageOptions
     from agriplan.machine import Machine
@@ -152,13 +153,13 @@ def test_a_narrow_neck_planned_across_is_planned_lengthwise_instead() -> None:
     region = box(0, -50, 100, 0).union(box(45, 0, 55, 60)).union(box(0, 60, 100, 110))
     neck = box(45, 0, 55, 60)
     tg = transit_graph(region, 1.5)
-    across = mc._plan_once(neck, 0.0, machine, CoverageOptions(), region)
-    assert across is not None and mc._leaving(across, region, 3.0)
-    repaired = mc._repair(across, tg, region, machine, 0.5)[0]
-    assert sharp_corners(mc.make_drivable(repaired.segments, tg, machine, 0.5), 5.0)
-    chosen = mc._fewest_sharp(
+    across = cell_choice.plan_once(neck, 0.0, machine, CoverageOptions(), region)
+    assert across is not None and cell_choice.manoeuvres_leaving(across, region, 3.0)
+    repaired = repair_manoeuvres(across, tg, region, machine, 0.5)[0]
+    assert sharp_corners(make_drivable(repaired.segments, tg, machine, 0.5), 5.0)
+    chosen = cell_choice.fewest_sharp(
         neck, across, None, machine, CoverageOptions(), region, tg, region, 0.5
     )
     assert sharp_corners(chosen.segments, 5.0) == []
     assert abs(math.cos(chosen.angle_rad)) < 1e-6  # along the neck
-    assert mc._covered([chosen], neck, 3.0) > 0.95 * neck.area
+    assert cell_choice.covered_area([chosen], neck, 3.0) > 0.95 * neck.area

@@ -16,12 +16,9 @@ from hypothesis import strategies as st
 from shapely import affinity, wkt
 from shapely.geometry import LineString, Point, Polygon, box
 
-from agriplan.coverage.multicell import (
-    MulticellMetrics,
-    check_plan,
-    plan_multicell,
-    reverse_segments,
-)
+from agriplan.coverage.check import check_plan
+from agriplan.coverage.driving import reverse_segments
+from agriplan.coverage.multicell import MulticellMetrics, plan_multicell
 from agriplan.coverage.types import CoverageOptions, Segment, SegmentKind
 from agriplan.errors import InfeasiblePlanError, InvalidInputError
 from agriplan.geo.field import Field

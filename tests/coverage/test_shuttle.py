@@ -71,7 +71,7 @@ def test_sharp_transit_corners_become_manoeuvres_where_one_fits(
     from shapely.geometry import LineString
 
     from agriplan.coverage.drivable import sharp_corners
-    from agriplan.coverage.multicell import _drive_along
+    from agriplan.coverage.driving import drive_along
     from agriplan.coverage.types import Pose, Segment, SegmentKind
 
     # an L-shaped lane: the path of a 3 m implement keeps 1.5 m from its sides; the arc of
@@ -89,7 +89,7 @@ def test_sharp_transit_corners_become_manoeuvres_where_one_fits(
     as_driven = Segment(SegmentKind.TRANSIT, line, 0.0, math.pi / 2, False, False, None, "")
     assert len(sharp_corners([as_driven], 5.0)) == 1
     a, b = Pose(2, mid, 0.0), Pose(60 - mid, 58, math.pi / 2)
-    segs = _drive_along(line, a, b, 5.0, reverse, fits, 0.1)
+    segs = drive_along(line, a, b, 5.0, reverse, fits, 0.1)
     assert len(sharp_corners(segs, 5.0)) == sharp_left
     if sharp_left:
         return  # a forward-only machine cannot turn in a 5 m lane: the corner stays, counted
@@ -104,11 +104,11 @@ def test_sharp_transit_corners_become_manoeuvres_where_one_fits(
 
 
 def test_the_second_way_of_a_shuttle_plan_keeps_its_mouth_and_mirrors_its_order() -> None:
-    from agriplan.coverage.multicell import _second_way
+    from agriplan.coverage.cell_choice import second_way
 
     first = plan_shuttle_cell(ARM, REVERSING, FIELD.boundary, from_far_end=True)
     assert first is not None
-    second = _second_way(first, REVERSING, CoverageOptions(), FIELD.boundary, None)
+    second = second_way(first, REVERSING, CoverageOptions(), FIELD.boundary, None)
     assert second is not None
     n = len(first.tracks)
     assert [t.index for t in first.tracks] == list(range(n))

@@ -11,9 +11,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry import Polygon, box
 
+from agriplan.coverage.cell_choice import second_way
 from agriplan.coverage.drivable import sharp_corners
 from agriplan.coverage.metrics import robust_union, swept_area
-from agriplan.coverage.multicell import _second_way, plan_multicell
+from agriplan.coverage.multicell import plan_multicell
 from agriplan.coverage.strip import long_sides, plan_strip_cell, strip_tracks
 from agriplan.coverage.types import CoverageOptions, SegmentKind, Strategy
 from agriplan.errors import InvalidInputError
@@ -122,7 +123,7 @@ def test_a_strip_plan_turns_where_it_may_and_its_second_way_drives_it_back() -> 
     assert turns and all(max_curvature(s) <= (1 + 1e-6) / 5.0 for s in turns)
     # inside the field but for the chords between the sampled points of the arcs
     assert all(s.geometry.buffer(1.5).difference(field.boundary).area < 0.01 for s in turns)
-    back = _second_way(plan, FORWARD, CoverageOptions(), field.boundary, None)
+    back = second_way(plan, FORWARD, CoverageOptions(), field.boundary, None)
     assert back is not None
     # from where the first way ends to where it starts, facing the other way
     assert (back.start.x, back.start.y) == pytest.approx((plan.end.x, plan.end.y))

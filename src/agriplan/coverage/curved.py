@@ -21,6 +21,7 @@ import shapely.ops
 from shapely.geometry import LineString, Polygon
 from shapely.geometry.polygon import orient
 
+from agriplan.coverage.driving import chain_segments, curve_segments, transit_segments
 from agriplan.coverage.transit import TransitGraph
 from agriplan.coverage.types import (
     CellPlan,
@@ -201,7 +202,6 @@ def drive_tracks(
     """Work the lines of ``items`` in order, each as it runs (a headland ring re-started where
     the machine is): a turn inside ``region`` between consecutive W-area tracks where one fits,
     else a transit (``tg``, the transit graph of ``region``, built when not given)."""
-    from agriplan.coverage.multicell import _chain, _curve_segments, _transit
     from agriplan.coverage.route import curve_inside
     from agriplan.coverage.transit import transit_graph
     from agriplan.coverage.turns import Curve, connect
@@ -230,10 +230,10 @@ def drive_tracks(
                 connect(pose, goal, r, machine.can_reverse, fits) if adjacent else (None, False)
             )
             if ok and curve is not None:
-                segs = _curve_segments(curve, SegmentKind.TURN, step)
-                segs = _chain(segs, pose, goal) if segs else segs
+                segs = curve_segments(curve, SegmentKind.TURN, step)
+                segs = chain_segments(segs, pose, goal) if segs else segs
             else:
-                segs = _transit(tg, pose, goal, machine, step)
+                segs = transit_segments(tg, pose, goal, machine, step)
             segments.extend(segs)
         out_tracks.append(Track(line, idx, role, 0))
         segments.append(_work(line, idx))
