@@ -39,6 +39,15 @@ def robust_union(geoms: Sequence[BaseGeometry]) -> BaseGeometry:
     return shapely.union_all(np.array(list(geoms), dtype=object), grid_size=UNION_GRID_M)
 
 
+def _within(geoms: np.ndarray, region: BaseGeometry) -> np.ndarray:
+    """Which of ``geoms`` lie in ``region`` (boundary contact allowed; ``region`` is prepared
+    for the test)."""
+    if not len(geoms):
+        return np.zeros(0, dtype=bool)
+    shapely.prepare(region)
+    return np.asarray(shapely.covers(region, geoms), dtype=bool)
+
+
 def count_turns(segments: Sequence[Segment]) -> int:
     """Number of manoeuvres: runs of consecutive turn segments (a fishtail counts once)."""
     turns = 0
@@ -91,19 +100,22 @@ def compute_metrics(
     field_area = float(workable.area)
     w = machine.width_m
     work = [s for s in segments if s.kind is SegmentKind.WORK]
-    swept_work = swept_area(work, w)
-    inside = (
-        shapely.intersection(np.array(swept_work, dtype=object), workable) if swept_work else []
-    )
-    covered_geom = robust_union(swept_work) if swept_work else None
-    covered = float(covered_geom.intersection(workable).area) if covered_geom is not None else 0.0
-    overlap = max(0.0, float(sum(g.area for g in inside)) - covered)
-    swept_all = swept_area(segments, w)
-    if swept_all:
-        # each sweep's part outside the field first (cheap, mostly empty), then their union
-        outs = shapely.difference(
-            np.array(swept_all, dtype=object), workable, grid_size=UNION_GRID_M
+    swept_work = np.array(swept_area(work, w), dtype=object)
+    # most sweeps lie inside the field: only the others are cut by it
+    within = _within(swept_work, workable)
+    inside_area = float(shapely.area(swept_work[within]).sum())
+    if (~within).any():
+        inside_area += float(
+            shapely.area(shapely.intersection(swept_work[~within], workable)).sum()
         )
+    covered_geom = robust_union(swept_work) if len(swept_work) else None
+    covered = float(covered_geom.intersection(workable).area) if covered_geom is not None else 0.0
+    overlap = max(0.0, inside_area - covered)
+    swept_all = np.array(swept_area(segments, w), dtype=object)
+    if len(swept_all):
+        # each sweep's part outside the field first (only those not inside it), then their union
+        out_of = swept_all[~_within(swept_all, workable)]
+        outs = shapely.difference(out_of, workable, grid_size=UNION_GRID_M)
         outs = [g for g in outs if not g.is_empty and g.area > 0]
         outside = float(robust_union(outs).area) if outs else 0.0
     else:
