@@ -91,12 +91,12 @@ DEFAULT_SMALL_OBSTACLE_WIDTHS = 2.0
 """An obstacle at most this many working widths across is bypassed, not cut out of the cells."""
 DEFAULT_EFFORT_S = 2.0
 """Planning time plan_multicell aims at, seconds (see :data:`FALLBACK_SHARE`)."""
-FALLBACK_SHARE = 0.7
+FALLBACK_SHARE = 0.6
 """Fall-backs (cells re-planned, second ways, fewer sharp corners) start only within this share
 of the planning time aimed at; the mending of sharp corners stops at :data:`MENDING_SHARE` (and
 takes at most :data:`~agriplan.coverage.driving.DRIVABLE_BUDGET_S`), and the rest (ordering,
 transits, the check, the figures) completes the plan."""
-MENDING_SHARE = 0.9
+MENDING_SHARE = 0.85
 COVERAGE_MARGIN = 0.005
 """Share of the workable area by which one candidate route must cover more than another to win
 on coverage alone (below it the objective decides)."""
