@@ -34,7 +34,7 @@ def swept_area(segments: Sequence[Segment], width_m: float) -> list[BaseGeometry
     return list(swept)
 
 
-def robust_union(geoms: Sequence[BaseGeometry]) -> BaseGeometry:
+def robust_union(geoms: Sequence[BaseGeometry] | np.ndarray) -> BaseGeometry:
     """Union of many polygons, snapped to :data:`UNION_GRID_M`."""
     return shapely.union_all(np.array(list(geoms), dtype=object), grid_size=UNION_GRID_M)
 
