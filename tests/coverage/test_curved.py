@@ -79,7 +79,9 @@ def test_a_curved_plan_is_drivable_and_stays_inside():
 
 
 def test_the_planner_keeps_curved_tracks_where_they_are_cheaper():
-    strip = Field(_arc_strip())
+    # 30 m wide: the curved tracks cover about as much as any straight plan, for far less
+    # driving (a wider strip is covered better by straight tracks inside headland passes)
+    strip = Field(_arc_strip(r_in=170.0))
     plan = plan_multicell(strip, MACHINE)
     assert "curved" in plan.strategy
     assert plan.metrics.n_cells == 1

@@ -45,6 +45,7 @@ __all__ = [
     "find_smooth_border",
     "plan_cost",
     "plan_curved_cell",
+    "ring_from",
 ]
 
 MAX_TURN_RAD = math.radians(12.0)
@@ -162,10 +163,11 @@ def _inner_side(area: Polygon, border: LineString) -> float:
     )
 
 
-def _ring_from(ring: LineString, point: np.ndarray) -> LineString:
-    """The closed ring re-started at its point nearest ``point``."""
-    s0 = ring.project(shapely.Point(point))
+def ring_from(ring: LineString, point: np.ndarray, ahead_m: float = 0.0) -> LineString:
+    """The closed ring re-started at its point nearest ``point``, or ``ahead_m`` metres on
+    along it from there."""
     total = ring.length
+    s0 = (ring.project(shapely.Point(point)) + ahead_m) % total
     if s0 < 1e-6 or total - s0 < 1e-6:
         return ring
     a = shapely.ops.substring(ring, s0, total)
@@ -198,10 +200,12 @@ def drive_tracks(
     machine: Machine,
     region: Polygon,
     tg: TransitGraph | None = None,
+    ring_lead_m: float = 0.0,
 ) -> tuple[list[Segment], list[Track]]:
     """Work the lines of ``items`` in order, each as it runs (a headland ring re-started where
-    the machine is): a turn inside ``region`` between consecutive W-area tracks where one fits,
-    else a transit (``tg``, the transit graph of ``region``, built when not given)."""
+    the machine is, or ``ring_lead_m`` on along it): a turn inside ``region`` between
+    consecutive W-area tracks where one fits, else a transit (``tg``, the transit graph of
+    ``region``, built when not given)."""
     from agriplan.coverage.route import curve_inside
     from agriplan.coverage.transit import transit_graph
     from agriplan.coverage.turns import Curve, connect
@@ -220,7 +224,7 @@ def drive_tracks(
     pose: Pose | None = None
     for idx, (line, role) in enumerate(items):
         if role is TrackRole.HEADLAND and pose is not None:
-            line = _ring_from(line, np.array([pose.x, pose.y]))
+            line = ring_from(line, np.array([pose.x, pose.y]), ring_lead_m)
         xy = np.asarray(line.coords)
         h0, h1 = _headings(xy)
         goal = Pose(float(xy[0, 0]), float(xy[0, 1]), h0)
@@ -287,7 +291,7 @@ def plan_curved_cell(
     elif w_items and h_items:
         # end the headland block where the W-area starts: rings begin near the first track
         first = np.asarray(w_items[0][0].coords[0])
-        items = [(_ring_from(ring, first), role) for ring, role in h_items] + w_items
+        items = [(ring_from(ring, first), role) for ring, role in h_items] + w_items
     segments, out_tracks = drive_tracks(items, machine, region, tg)
     if not segments:
         return None

@@ -35,6 +35,7 @@ __all__ = [
     "end_edge_mask",
     "largest_polygon",
     "make_headlands",
+    "rounded_pass",
 ]
 
 SIDE_TOLERANCE = 0.05
@@ -144,7 +145,7 @@ def _pass_rings(cell: Polygon, width: float, radius: float, passes: int) -> list
     """Pass centre lines, outermost first, at offsets ``(k + 0.5) * width``.
 
     Each is the boundary at its offset with its corners rounded to ``radius``
-    (:func:`_rounded`). Fewer passes are returned when the cell has no room for them all.
+    (:func:`rounded_pass`). Fewer passes are returned when the cell has no room for them all.
     """
     rings: list[LinearRing] = []
     for k in range(passes):
@@ -154,7 +155,7 @@ def _pass_rings(cell: Polygon, width: float, radius: float, passes: int) -> list
         )
         if core.is_empty or core.area <= 1e-9:
             break
-        poly = _rounded(core, radius) if radius > 0 else core
+        poly = rounded_pass(core, radius) if radius > 0 else core
         if poly.is_empty or poly.area <= 1e-9:
             break
         rings.append(orient(poly, 1.0).exterior)
@@ -167,7 +168,7 @@ def _cut_angle(radius: float) -> float:
     return 2.0 * math.acos(radius / (radius + DRIVE_TOLERANCE_M))
 
 
-def _rounded(core: Polygon, radius: float) -> Polygon:
+def rounded_pass(core: Polygon, radius: float) -> Polygon:
     """``core`` grown by ``radius`` (convex corners rounded) with its concave corners rounded
     to ``radius`` from inside: the outside, with a disc of that radius through each concave
     corner (centred along the corner's bisector), closed by the same disc."""

@@ -96,7 +96,10 @@ def make_layout(
     anchor = None
     if direction.anchor is not None:
         anchor = frame.point_to_local(*direction.anchor)[1]
-    tracks = layout_tracks(heads.w_area, local, machine.width_m, options.remainder, anchor)
+    # a cell without headlands turns in its neighbours: its tracks may sweep into them too,
+    # so that an end oblique to the tracks is worked to the cell's edge
+    limit = local_region if passes == 0 else local
+    tracks = layout_tracks(heads.w_area, limit, machine.width_m, options.remainder, anchor)
     if tracks.single_piece and not crosses_in_one_piece(local, machine.width_m):
         tracks = replace(tracks, single_piece=False)
     return CellLayout(frame, local, local_region, heads, tracks)

@@ -43,6 +43,7 @@ from shapely.geometry.base import BaseGeometry
 
 from agriplan.coverage.cell_choice import (
     GOOD_CELL_COVERAGE,
+    MISFIT_TURNS,
     covered_area,
     fewest_sharp,
     plan_cell_robust,
@@ -52,13 +53,16 @@ from agriplan.coverage.cell_order import order_cells
 from agriplan.coverage.cells import Decomposition, decompose, polygons_of
 from agriplan.coverage.check import UnsafePlanError, check_plan
 from agriplan.coverage.curved import find_smooth_border, plan_cost, plan_curved_cell
+from agriplan.coverage.drivable import sharp_corners
 from agriplan.coverage.driving import (
     make_drivable,
     mending_budget,
     repair_manoeuvres,
     transit_segments,
 )
+from agriplan.coverage.headlands import auto_headland_passes
 from agriplan.coverage.metrics import compute_metrics
+from agriplan.coverage.rings import field_rings, inner_area, ring_plan
 from agriplan.coverage.transit import TransitGraph, transit_graph
 from agriplan.coverage.types import (
     CellPlan,
@@ -72,6 +76,7 @@ from agriplan.coverage.types import (
     Strategy,
 )
 from agriplan.errors import (
+    AgriplanError,
     InfeasiblePlanError,
     InvalidInputError,
     UnreachableError,
@@ -97,6 +102,11 @@ of the planning time aimed at; the mending of sharp corners stops at :data:`MEND
 takes at most :data:`~agriplan.coverage.driving.DRIVABLE_BUDGET_S`), and the rest (ordering,
 transits, the check, the figures) completes the plan."""
 MENDING_SHARE = 0.85
+CELL_RINGS_SHARE = 0.25
+"""A field without obstacles is planned with headland passes all round it and its inside cut
+into cells (:mod:`agriplan.coverage.rings`); when that took under this share of the planning
+time aimed at, it is also planned with headlands round every cell, and the better route
+kept."""
 COVERAGE_MARGIN = 0.005
 """Share of the workable area by which one candidate route must cover more than another to win
 on coverage alone (below it the objective decides)."""
@@ -380,6 +390,99 @@ def _straight_route(
     return chosen, segments, counts, route.strategy
 
 
+def _ringed_route(
+    region: Polygon,
+    fixed: float | None,
+    machine: Machine,
+    options: CoverageOptions,
+    drive_region: Polygon,
+    workable: BaseGeometry,
+    small: tuple[Polygon, ...],
+    ways_per_cell: int,
+    tg: TransitGraph,
+    step: float,
+    deadline: float = math.inf,
+) -> tuple[list[CellPlan], list[Segment], dict[str, float], str] | None:
+    """The field with headland passes all round it (:mod:`agriplan.coverage.rings`) and its
+    inside cut into cells worked by tracks alone, which turn in the passes or in the
+    neighbouring cells; the passes first (harvest, spray) or last (plough). None when the
+    field has no room for the passes or nothing is left inside them."""
+    from agriplan.coverage import obstacles as obst
+
+    w, r = machine.width_m, machine.turn_radius_m
+    passes = options.headland_passes
+    if passes is None:
+        passes = auto_headland_passes(machine)
+    rings = field_rings(region, machine, passes) if passes > 0 else []
+    if not rings:
+        return None
+    cells: list[Polygon] = []
+    angles: list[float | None] = []
+    for part in inner_area(region, rings, machine):
+        try:
+            inner = decompose(part, width_m=w, turn_radius_m=r, angle_rad=fixed)
+        except AgriplanError:
+            continue
+        cells.extend(inner.cells)
+        angles.extend(inner.angles)
+    if not cells:
+        return None
+    first = options.work.headlands_first
+    inside = replace(
+        options,
+        headland_passes=0,
+        entry=None if first else options.entry,
+        exit=options.exit if first else None,
+    )
+    try:
+        chosen, segments, counts, strategy = _straight_route(
+            Decomposition(tuple(cells), tuple(angles), (), "rings", 0.0),
+            fixed,
+            machine,
+            inside,
+            drive_region,
+            workable,
+            small,
+            ways_per_cell,
+            tg,
+            step,
+            deadline=deadline,
+        )
+    except InfeasiblePlanError:
+        return None
+    try:
+        near = segments[0].start if first else segments[-1].end
+        ring_cp = ring_plan(rings, drive_region, machine, tg, options.objective, (near.x, near.y))
+        if ring_cp is None:
+            return None
+        if small:
+            ring_cp = obst.bypass_small_obstacles(ring_cp, small, machine, drive_region)
+        ring_cp, repaired = repair_manoeuvres(ring_cp, tg, workable, machine, step)
+        counts["repaired"] = counts.get("repaired", 0.0) + repaired
+        ring_segments = list(ring_cp.segments)
+        if first:
+            start = _area_point(options.entry, ring_cp.start, tg)
+            lead = transit_segments(tg, start, ring_cp.start, machine, step) if start else []
+            link = transit_segments(tg, ring_cp.end, segments[0].start, machine, step)
+            return (
+                [ring_cp, *chosen],
+                lead + ring_segments + link + segments,
+                counts,
+                f"rings+{strategy}",
+            )
+        link = transit_segments(tg, segments[-1].end, ring_cp.start, machine, step)
+        end = _area_point(options.exit, ring_cp.end, tg)
+        tail = transit_segments(tg, ring_cp.end, end, machine, step) if end else []
+        return (
+            [*chosen, ring_cp],
+            segments + link + ring_segments + tail,
+            counts,
+            f"rings+{strategy}",
+        )
+    except UnreachableError:
+        return None  # a ring or the way to it cut off by a neck narrower than the implement
+
+
 def _curved_candidate(
     region: Polygon,
     large: tuple[Polygon, ...],
@@ -423,26 +526,35 @@ def _worked_area(segments: Sequence[Segment], workable: BaseGeometry, width_m: f
     return float(shapely.union_all(swept).intersection(workable).area)
 
 
-def _prefer_curved(
-    curved: tuple[Segment, ...] | list[Segment],
-    straight: tuple[Segment, ...] | list[Segment],
+def _prefer(
+    first: tuple[Segment, ...] | list[Segment],
+    other: tuple[Segment, ...] | list[Segment],
     workable: BaseGeometry,
     machine: Machine,
     options: CoverageOptions,
 ) -> bool:
-    """Whether the curved route beats the straight one.
+    """Whether the ``first`` route beats the ``other``.
 
-    Coverage comes first: a route covering :data:`COVERAGE_MARGIN` of the workable area more
-    than the other wins; between routes that cover about as much, the objective decides
+    The work comes first: a route whose score (the area it works, less
+    :data:`~agriplan.coverage.cell_choice.MISFIT_TURNS` forward turns' width of work for each
+    sharp corner, as cells are judged) is :data:`COVERAGE_MARGIN` of the workable area higher
+    wins; between routes that score about the same, the objective decides
     (:func:`_judged_cost`).
     """
-    w = machine.width_m
-    diff = _worked_area(curved, workable, w) - _worked_area(straight, workable, w)
+    diff = _route_score(first, workable, machine) - _route_score(other, workable, machine)
     if abs(diff) > COVERAGE_MARGIN * float(workable.area):
         return diff > 0
-    return _judged_cost(curved, workable, machine, options) < _judged_cost(
-        straight, workable, machine, options
+    return _judged_cost(first, workable, machine, options) < _judged_cost(
+        other, workable, machine, options
     )
+
+
+def _route_score(
+    segments: tuple[Segment, ...] | list[Segment], workable: BaseGeometry, machine: Machine
+) -> float:
+    w, r = machine.width_m, machine.turn_radius_m
+    sharp = len(sharp_corners(segments, r))
+    return _worked_area(segments, workable, w) - MISFIT_TURNS * (2.0 * r + w) * w * sharp
 
 
 def _judged_cost(
@@ -561,33 +673,46 @@ def plan_multicell(
     region_poly = max(region, key=lambda p: p.area)
     drive_region = max(polygons_of(workable), key=lambda p: p.area)
     fixed = _fixed_angle(field, options)
-    deco = decompose(region_poly, width_m=w, turn_radius_m=r, angle_rad=fixed)
     step = max(0.05, min(0.5, 0.25 * w, 0.25 * r if r > 0 else 0.5))
 
     tg = transit_graph(workable, 0.5 * w)
     curved = _curved_candidate(region_poly, large, machine, options, drive_region, small, tg, step)
-    try:
-        chosen, segments, counts, cells_strategy = _straight_route(
-            deco,
-            fixed,
-            machine,
-            options,
-            drive_region,
-            workable,
-            small,
-            ways_per_cell,
-            tg,
-            step,
-            deadline=t0 + FALLBACK_SHARE * effort_s,
+    route_args = (fixed, machine, options, drive_region, workable, small, ways_per_cell, tg, step)
+    candidates: list[tuple[list[CellPlan], list[Segment], dict[str, float], str] | None] = []
+    if not large:
+        candidates.append(
+            _ringed_route(region_poly, *route_args, deadline=t0 + FALLBACK_SHARE * effort_s)
         )
-    except InfeasiblePlanError:
-        if curved is None:
-            raise
-        chosen, segments, counts, cells_strategy = [], [], {}, ""
+    if not any(candidates) or time.perf_counter() - t0 < CELL_RINGS_SHARE * effort_s:
+        # every cell with headlands of its own: what a field with obstacles gets, and the
+        # other candidate where the first came out quickly
+        deco = decompose(region_poly, width_m=w, turn_radius_m=r, angle_rad=fixed)
+        try:
+            candidates.append(
+                _straight_route(deco, *route_args, deadline=t0 + FALLBACK_SHARE * effort_s)
+            )
+        except InfeasiblePlanError:
+            if curved is None and not any(candidates):
+                raise
+    chosen: list[CellPlan] = []
+    segments: list[Segment] = []
+    counts: dict[str, float] = {}
+    cells_strategy = ""
+    for got in candidates:
+        if got is not None and (
+            not segments or _prefer(got[1], segments, workable, machine, options)
+        ):
+            chosen, segments, counts, cells_strategy = got
     if curved is not None:
         c_chosen, c_segments, c_counts = curved
-        if not segments or _prefer_curved(c_segments, segments, workable, machine, options):
+        if not segments or _prefer(c_segments, segments, workable, machine, options):
             chosen, segments, counts, cells_strategy = c_chosen, c_segments, c_counts, "curved"
+    if not segments:
+        raise InfeasiblePlanError(
+            f"no part of this field has room for a track of a {w:g} m implement turning on "
+            f"{r:g} m: use a machine with a smaller turning radius, allow reversing, or plan "
+            "without headlands (headland_passes=0)"
+        )
     repaired = int(counts.get("repaired", 0))
     skipped = float(counts.get("skipped", 0.0))
     mending = mending_budget(t0 + MENDING_SHARE * effort_s)

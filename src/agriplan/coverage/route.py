@@ -520,8 +520,10 @@ def build_route(
             builder.work_pass(line, idx, options.square_corners)
             prev_area = p.area
 
+    # a cell without headlands turns in its neighbours: the room for its turns is the region's
+    room = lay.region if lay.headlands.n_passes == 0 else lay.cell
     graph = (
-        build_track_graph(lines, lay.cell, machine, options.objective, options.edge_costs)
+        build_track_graph(lines, room, machine, options.objective, options.edge_costs)
         if lines
         else None
     )

@@ -1,0 +1,119 @@
+"""Headland passes all round a field, for the field planned in cells inside them.
+
+Seed (B) turns at the ends of the tracks in T-areas along the field's border. Planned cell by
+cell with a headland ring round every cell, each cell rounds its own corners, and where two
+cells meet (at a cut) both leave the corners of their rings unworked. With the rings round the
+whole field instead (:func:`field_rings`), the cuts have no headland: the cells inside
+(:func:`inner_area`) are worked by tracks alone, which turn in the rings or in the
+neighbouring cells, and the rings are worked as one block (:func:`ring_plan`) before the cells
+(harvest, spray) or after them (plough).
+
+Lengths metres, areas square metres.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import shapely
+from shapely.geometry import LineString, Polygon
+from shapely.geometry.polygon import orient
+
+from agriplan.coverage.cells import polygons_of
+from agriplan.coverage.curved import drive_tracks, plan_cost, ring_from
+from agriplan.coverage.headlands import rounded_pass
+from agriplan.coverage.transit import TransitGraph
+from agriplan.coverage.types import CellPlan, Objective, Strategy, TrackRole
+from agriplan.machine import Machine
+
+__all__ = ["field_rings", "inner_area", "ring_plan"]
+
+_GRID_M = 1e-6  # snap grid of the overlays, metres
+
+
+def field_rings(region: Polygon, machine: Machine, passes: int) -> list[LineString]:
+    """Closed headland passes round ``region`` at offsets ``(k + 0.5) * w``, counter-clockwise.
+
+    Each is the border at its offset with its corners rounded to the turning radius
+    (:func:`agriplan.coverage.headlands.rounded_pass`). Where a narrow neck splits the offset
+    area, each part gets its own pass, and a part too narrow for a pass at some offset gets
+    none there (its cells are then worked by tracks alone). The passes come part by part
+    (the largest first), outermost first within a part.
+    """
+    w, r = machine.width_m, machine.turn_radius_m
+    found: list[tuple[int, Polygon]] = []
+    for k in range(passes):
+        offset = (k + 0.5) * w
+        core = region.buffer(-(offset + r), join_style="mitre", mitre_limit=10.0)
+        level = []
+        for piece in polygons_of(core, min_area_m2=1e-9):
+            poly = rounded_pass(piece, r) if r > 0 else piece
+            if isinstance(poly, Polygon) and not poly.is_empty and poly.area > w * w:
+                level.append((k, orient(poly, 1.0)))
+        if not level:
+            break
+        found.extend(level)
+    outer = sorted((p for k, p in found if k == 0), key=lambda p: -p.area)
+
+    def part(poly: Polygon) -> int:
+        inside = poly.representative_point()
+        return next((i for i, o in enumerate(outer) if o.covers(inside)), len(outer))
+
+    found.sort(key=lambda kp: (part(kp[1]), kp[0]))
+    return [LineString(poly.exterior.coords) for _, poly in found]
+
+
+def inner_area(region: Polygon, rings: list[LineString], machine: Machine) -> list[Polygon]:
+    """The parts of ``region`` the rings' implement strips leave, largest first.
+
+    Parts with no room for one forward turn ((2R + w) square) are left out: the tips of sharp
+    corners outside the outermost ring and the slivers between rings, which a forward-only
+    machine could not drive into and out of.
+    """
+    w, r = machine.width_m, machine.turn_radius_m
+    if not rings:
+        return [region]
+    strips = shapely.buffer(
+        np.array(rings, dtype=object), 0.5 * w, cap_style="flat", join_style="round"
+    )
+    swept = shapely.union_all(strips, grid_size=_GRID_M)
+    inner = shapely.difference(region, swept, grid_size=_GRID_M)
+    parts = polygons_of(inner, min_area_m2=(2.0 * r + w) ** 2)
+    return sorted(parts, key=lambda p: -p.area)
+
+
+def ring_plan(
+    rings: list[LineString],
+    region: Polygon,
+    machine: Machine,
+    tg: TransitGraph,
+    objective: Objective,
+    start_near: tuple[float, float] | None = None,
+) -> CellPlan | None:
+    """The rings worked one after another, outermost first; None when there are none.
+
+    Each ring starts a little ahead of where the machine leaves the one before (two turning
+    radii along it), so the lane change between them is a forward S-bend; the outermost
+    starts next to ``start_near`` when given (the rings end near where they start).
+    """
+    if not rings:
+        return None
+    first = rings[0] if start_near is None else ring_from(rings[0], np.asarray(start_near))
+    items = [(first, TrackRole.HEADLAND)] + [(ring, TrackRole.HEADLAND) for ring in rings[1:]]
+    segments, tracks = drive_tracks(items, machine, region, tg, 2.0 * machine.turn_radius_m)
+    if not segments:
+        return None
+    cost = plan_cost(segments, objective)
+    return CellPlan(
+        cell=region,
+        headlands=(),
+        tracks=tuple(tracks),
+        segments=tuple(segments),
+        start=segments[0].start,
+        end=segments[-1].end,
+        strategy=Strategy.BOUSTROPHEDON,
+        cost=cost,
+        angle_rad=0.0,
+        headland_passes=len(rings),
+        strategy_costs={Strategy.BOUSTROPHEDON.value: cost},
+        working_area=region,
+    )
