@@ -253,13 +253,13 @@ def test_a_point_obstacle_is_bypassed_inside_one_cell():
 
 
 def test_a_route_that_leaves_ground_unworked_is_judged_costlier():
-    from agriplan.coverage.multicell import _judged_cost
+    from agriplan.coverage.multicell import judged_cost
 
     field, plan = _rectangle_with_obstacle()
     options = CoverageOptions()
     half = plan.segments[: len(plan.segments) // 2]
-    full_cost = _judged_cost(plan.segments, field.workable, MACHINE, options)
-    assert _judged_cost(half, field.workable, MACHINE, options) > full_cost
+    full_cost = judged_cost(plan.segments, field.workable, MACHINE, options)
+    assert judged_cost(half, field.workable, MACHINE, options) > full_cost
     # the penalty is the unworked area over the width, on top of the driving
     nonworking = sum(s.length_m for s in plan.segments if s.kind is not SegmentKind.WORK)
     missing = (1 - plan.metrics.coverage_ratio) * field.workable.area / MACHINE.width_m

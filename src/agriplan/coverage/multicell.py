@@ -89,6 +89,7 @@ __all__ = [
     "DEFAULT_SMALL_OBSTACLE_WIDTHS",
     "MulticellMetrics",
     "UnsafePlanError",
+    "judged_cost",
     "plan_multicell",
 ]
 
@@ -102,11 +103,17 @@ of the planning time aimed at; the mending of sharp corners stops at :data:`MEND
 takes at most :data:`~agriplan.coverage.driving.DRIVABLE_BUDGET_S`), and the rest (ordering,
 transits, the check, the figures) completes the plan."""
 MENDING_SHARE = 0.85
-CELL_RINGS_SHARE = 0.25
-"""A field without obstacles is planned with headland passes all round it and its inside cut
-into cells (:mod:`agriplan.coverage.rings`); when that took under this share of the planning
-time aimed at, it is also planned with headlands round every cell, and the better route
-kept."""
+RINGS_SOLIDITY = 0.97
+"""A field without obstacles whose area is under this share of its convex hull's is planned,
+for a forward-only machine, with headland passes all round it and its inside cut into cells
+(:mod:`agriplan.coverage.rings`); one closer to convex first with headlands round every cell
+(:func:`agriplan.coverage.cells.decompose`), as are fields with obstacles and machines that
+may reverse."""
+SECOND_WAY_SHARE = 0.5
+"""When the first of those two plans covers under
+:data:`~agriplan.coverage.cell_choice.GOOD_CELL_COVERAGE` of a field without obstacles and
+took under this share of the planning time aimed at, the field is also planned the other way,
+and the better route kept."""
 COVERAGE_MARGIN = 0.005
 """Share of the workable area by which one candidate route must cover more than another to win
 on coverage alone (below it the objective decides)."""
@@ -390,6 +397,10 @@ def _straight_route(
     return chosen, segments, counts, route.strategy
 
 
+Candidate = tuple[list[CellPlan], list[Segment], dict[str, float], str]
+"""A route over the cells: the cell plans in order, the segments, counts and the strategy."""
+
+
 def _ringed_route(
     region: Polygon,
     fixed: float | None,
@@ -402,7 +413,7 @@ def _ringed_route(
     tg: TransitGraph,
     step: float,
     deadline: float = math.inf,
-) -> tuple[list[CellPlan], list[Segment], dict[str, float], str] | None:
+) -> Candidate | None:
     """The field with headland passes all round it (:mod:`agriplan.coverage.rings`) and its
     inside cut into cells worked by tracks alone, which turn in the passes or in the
     neighbouring cells; the passes first (harvest, spray) or last (plough). None when the
@@ -539,12 +550,12 @@ def _prefer(
     :data:`~agriplan.coverage.cell_choice.MISFIT_TURNS` forward turns' width of work for each
     sharp corner, as cells are judged) is :data:`COVERAGE_MARGIN` of the workable area higher
     wins; between routes that score about the same, the objective decides
-    (:func:`_judged_cost`).
+    (:func:`judged_cost`).
     """
     diff = _route_score(first, workable, machine) - _route_score(other, workable, machine)
     if abs(diff) > COVERAGE_MARGIN * float(workable.area):
         return diff > 0
-    return _judged_cost(first, workable, machine, options) < _judged_cost(
+    return judged_cost(first, workable, machine, options) < judged_cost(
         other, workable, machine, options
     )
 
@@ -557,7 +568,7 @@ def _route_score(
     return _worked_area(segments, workable, w) - MISFIT_TURNS * (2.0 * r + w) * w * sharp
 
 
-def _judged_cost(
+def judged_cost(
     segments: tuple[Segment, ...] | list[Segment],
     workable: BaseGeometry,
     machine: Machine,
@@ -678,22 +689,38 @@ def plan_multicell(
     tg = transit_graph(workable, 0.5 * w)
     curved = _curved_candidate(region_poly, large, machine, options, drive_region, small, tg, step)
     route_args = (fixed, machine, options, drive_region, workable, small, ways_per_cell, tg, step)
-    candidates: list[tuple[list[CellPlan], list[Segment], dict[str, float], str] | None] = []
-    if not large:
-        candidates.append(
-            _ringed_route(region_poly, *route_args, deadline=t0 + FALLBACK_SHARE * effort_s)
-        )
-    if not any(candidates) or time.perf_counter() - t0 < CELL_RINGS_SHARE * effort_s:
-        # every cell with headlands of its own: what a field with obstacles gets, and the
-        # other candidate where the first came out quickly
+    deadline = t0 + FALLBACK_SHARE * effort_s
+
+    def ringed() -> Candidate | None:
+        return _ringed_route(region_poly, *route_args, deadline=deadline)
+
+    refusals: list[InfeasiblePlanError] = []
+
+    def straight() -> Candidate | None:
         deco = decompose(region_poly, width_m=w, turn_radius_m=r, angle_rad=fixed)
         try:
-            candidates.append(
-                _straight_route(deco, *route_args, deadline=t0 + FALLBACK_SHARE * effort_s)
-            )
-        except InfeasiblePlanError:
-            if curved is None and not any(candidates):
-                raise
+            return _straight_route(deco, *route_args, deadline=deadline)
+        except InfeasiblePlanError as err:
+            refusals.append(err)  # raised when no other way gives a plan
+            return None
+
+    # a field well short of its convex hull is cut into cells where headlands round every cell
+    # lose most, at the corners they round: it gets passes round the field first. A field
+    # with obstacles keeps headlands round every cell (the passes round the obstacles are
+    # theirs), and so does a machine that may reverse (it works their corners square).
+    ways = [straight] if large or machine.can_reverse else [straight, ringed]
+    if len(ways) > 1 and region_poly.area < RINGS_SOLIDITY * region_poly.convex_hull.area:
+        ways.reverse()
+    candidates = [ways[0]()]
+    first = candidates[0]
+    if len(ways) > 1 and (
+        first is None
+        or (
+            time.perf_counter() - t0 < SECOND_WAY_SHARE * effort_s
+            and _worked_area(first[1], workable, w) < GOOD_CELL_COVERAGE * workable.area
+        )
+    ):
+        candidates.append(ways[1]())
     chosen: list[CellPlan] = []
     segments: list[Segment] = []
     counts: dict[str, float] = {}
@@ -708,6 +735,8 @@ def plan_multicell(
         if not segments or _prefer(c_segments, segments, workable, machine, options):
             chosen, segments, counts, cells_strategy = c_chosen, c_segments, c_counts, "curved"
     if not segments:
+        if refusals:
+            raise refusals[0]
         raise InfeasiblePlanError(
             f"no part of this field has room for a track of a {w:g} m implement turning on "
             f"{r:g} m: use a machine with a smaller turning radius, allow reversing, or plan "
