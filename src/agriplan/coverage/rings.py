@@ -52,14 +52,30 @@ def field_rings(region: Polygon, machine: Machine, passes: int) -> list[LineStri
         if not level:
             break
         found.extend(level)
-    outer = sorted((p for k, p in found if k == 0), key=lambda p: -p.area)
+    return [LineString(poly.exterior.coords) for poly in _nested_order(found)]
 
-    def part(poly: Polygon) -> int:
+
+def _nested_order(found: list[tuple[int, Polygon]]) -> list[Polygon]:
+    """The pass polygons depth first: each pass, then the passes inside it (the larger part
+    first), so that the machine finishes one part of the field before the next."""
+    children: dict[int, list[int]] = {i: [] for i in range(len(found))}
+    roots = []
+    for i, (k, poly) in enumerate(found):
         inside = poly.representative_point()
-        return next((i for i, o in enumerate(outer) if o.covers(inside)), len(outer))
+        parent = next(
+            (j for j, (kj, pj) in enumerate(found) if kj == k - 1 and pj.covers(inside)), None
+        )
+        (roots if parent is None else children[parent]).append(i)
+    out: list[Polygon] = []
 
-    found.sort(key=lambda kp: (part(kp[1]), kp[0]))
-    return [LineString(poly.exterior.coords) for _, poly in found]
+    def visit(i: int) -> None:
+        out.append(found[i][1])
+        for j in sorted(children[i], key=lambda j: -found[j][1].area):
+            visit(j)
+
+    for i in sorted(roots, key=lambda i: -found[i][1].area):
+        visit(i)
+    return out
 
 
 def inner_area(region: Polygon, rings: list[LineString], machine: Machine) -> list[Polygon]:

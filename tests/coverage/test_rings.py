@@ -1,0 +1,158 @@
+"""Headland passes round the whole field, and the cells inside them (agriplan.coverage.rings)."""
+
+from __future__ import annotations
+
+import math
+
+import shapely
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from shapely.geometry import LinearRing, LineString, Polygon, box
+
+from agriplan.coverage.cell_plan import plan_cell
+from agriplan.coverage.drivable import sharp_corners
+from agriplan.coverage.multicell import plan_multicell
+from agriplan.coverage.rings import field_rings, inner_area, ring_plan
+from agriplan.coverage.transit import transit_graph
+from agriplan.coverage.types import CoverageOptions, Objective, Segment, SegmentKind
+from agriplan.geo import Field
+from agriplan.machine import Machine
+
+from .checks import assert_path_continuous, covered_ratio, max_curvature, outside_area
+
+FORWARD = Machine(width_m=3.0, turn_radius_m=5.0)
+
+
+def _as_segment(ring: LineString) -> Segment:
+    return Segment(SegmentKind.WORK, ring, 0.0, 0.0, True)
+
+
+@st.composite
+def star_fields(draw) -> Polygon:
+    """Star-shaped fields of 5 to 9 rays, 45 to 75 m long: often non-convex."""
+    n = draw(st.integers(5, 9))
+    radii = draw(st.lists(st.floats(45.0, 75.0), min_size=n, max_size=n))
+    return Polygon(
+        [
+            (r * math.cos(2 * math.pi * k / n), r * math.sin(2 * math.pi * k / n))
+            for k, r in enumerate(radii)
+        ]
+    )
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(star_fields())
+def test_rings_keep_the_implement_inside_and_nest_at_one_width(field: Polygon) -> None:
+    rings = field_rings(field, FORWARD, 3)
+    assert rings
+    for ring in rings:
+        assert ring.is_closed
+        assert LinearRing(ring.coords).is_ccw
+        # the implement's strip stays inside the field ...
+        strip = ring.buffer(1.5, cap_style="flat")
+        assert strip.difference(field).area < 1e-6 * field.area
+        # ... and the pass is one a machine of radius R can follow, up to the guidance
+        # tolerance at a concave kink (sharp_corners' own allowance)
+        assert sharp_corners([_as_segment(ring)], FORWARD.turn_radius_m) == []
+    # the outermost pass runs half a width in from the border where it is nearest
+    depth = float(shapely.distance(field.exterior, shapely.points(rings[0].coords)).min())
+    assert abs(depth - 1.5) < 1e-3
+
+
+def test_a_rectangle_gets_one_pass_per_width_and_its_inside_is_what_they_leave() -> None:
+    field = box(0, 0, 120, 80)
+    rings = field_rings(field, FORWARD, 3)
+    assert len(rings) == 3
+    for k, ring in enumerate(rings):
+        # straight sides at (k + 0.5) widths, corners rounded with the turning radius
+        d = shapely.distance(field.exterior, shapely.points(ring.coords))
+        assert abs(float(d.min()) - (k + 0.5) * 3) < 1e-6
+        assert max_curvature(_as_segment(ring)) <= 1.0 / 5.0 * (1 + 1e-6)
+    parts = inner_area(field, rings, FORWARD)
+    assert len(parts) == 1
+    inside = parts[0]
+    strips = shapely.union_all([ring.buffer(1.5, cap_style="flat") for ring in rings])
+    assert inside.intersection(strips).area < 1e-3
+    # the inside reaches 9 m (three widths) from the border, less the rounded corners
+    core = box(9, 9, 111, 71)
+    assert inside.difference(core).area < 1e-3
+    assert inside.area > core.area - 4 * 40.0
+
+
+def test_a_field_pinched_by_a_neck_gets_passes_round_each_part_one_part_after_the_other() -> None:
+    # two squares joined by a 16 m neck: three passes need 2 * (2.5 * 3 + 5) = 25 m, so the
+    # passes split at the neck from the first on
+    field = box(0, 0, 80, 80).union(box(80, 32, 110, 48)).union(box(110, 0, 170, 80))
+    rings = field_rings(field, FORWARD, 3)
+    left, right = box(-1, -1, 80, 81), box(110, -1, 171, 81)
+    sides = [
+        "left"
+        if left.contains(Polygon(r.coords))
+        else "right"
+        if right.contains(Polygon(r.coords))
+        else "both"
+        for r in rings
+    ]
+    assert "both" not in sides[1:]
+    # the parts come one after the other, the larger (left: 80 m) first
+    first_right = sides.index("right")
+    assert all(s == "right" for s in sides[first_right:])
+    assert sides[:first_right] and set(sides[:first_right]) <= {"left", "both"}
+
+
+def test_slivers_and_corner_tips_are_not_inside() -> None:
+    # a sharp corner (about 30 degrees): the tip outside the outermost pass has no room for a turn
+    field = Polygon([(0, 0), (160, 0), (160, 90)])
+    rings = field_rings(field, FORWARD, 3)
+    parts = inner_area(field, rings, FORWARD)
+    assert all(p.area >= (2 * 5.0 + 3.0) ** 2 for p in parts)
+    assert all(p.distance(Polygon(rings[-1].coords).exterior) < 1.5 + 1e-6 for p in parts)
+
+
+def test_the_rings_are_worked_one_after_another_and_end_where_the_work_inside_starts() -> None:
+    field = box(0, 0, 120, 80)
+    rings = field_rings(field, FORWARD, 3)
+    tg = transit_graph(field, 1.5)
+    cp = ring_plan(rings, field, FORWARD, tg, Objective.NONWORKING, (60.0, 12.0))
+    assert cp is not None
+    assert_path_continuous(cp.segments)
+    work = [s for s in cp.segments if s.kind is SegmentKind.WORK]
+    assert abs(sum(s.length_m for s in work) - sum(r.length for r in rings)) < 1e-3
+    # the lane changes between passes are drivable forward S-bends
+    assert sharp_corners(cp.segments, 5.0) == []
+    assert math.dist((cp.start.x, cp.start.y), (60.0, 1.5)) < 1e-3
+
+
+def test_a_cell_without_headlands_turns_and_sweeps_into_its_neighbours() -> None:
+    # a parallelogram cell, its ends oblique to the tracks, in a region with room around it
+    cell = Polygon([(20, 20), (100, 20), (110, 50), (30, 50)])
+    region = box(0, 0, 130, 70)
+    opts = CoverageOptions(headland_passes=0, angle_rad=0.0)
+    cp = plan_cell(cell, FORWARD, opts, region=region)
+    moves = [s for s in cp.segments if s.kind is not SegmentKind.WORK]
+    assert moves and all(s.kind is SegmentKind.TURN for s in moves[1:])
+    work = [
+        s.geometry.buffer(1.5, cap_style="flat") for s in cp.segments if s.kind is SegmentKind.WORK
+    ]
+    swept = shapely.union_all(work)
+    assert swept.intersection(cell).area > 0.995 * cell.area  # the oblique ends too
+    assert swept.difference(region).area < 1e-6
+
+
+def test_a_concave_field_is_planned_inside_passes_round_it_and_covers_more(monkeypatch) -> None:
+    import agriplan.coverage.multicell as multicell
+
+    # an L: cut in two cells, whose own headland rings would round the corners at the cut
+    field = Field(box(0, 0, 150, 60).union(box(0, 0, 60, 140)))
+    plan = plan_multicell(field, FORWARD, effort_s=20.0)
+    assert "rings" in plan.strategy
+    assert covered_ratio(plan) >= 0.985
+    assert outside_area(plan) < 0.05
+    assert_path_continuous(plan.segments)
+    assert plan.metrics.sharp_corners == 0
+    # the same field with headlands round each cell (and no second way tried) covers less
+    monkeypatch.setattr(multicell, "RINGS_SOLIDITY", 0.0)
+    monkeypatch.setattr(multicell, "GOOD_CELL_COVERAGE", 0.0)
+    per_cell = plan_multicell(field, FORWARD, effort_s=20.0)
+    assert "rings" not in per_cell.strategy
+    assert covered_ratio(plan) > covered_ratio(per_cell) + 0.002
