@@ -59,7 +59,7 @@ def _nested_order(found: list[tuple[int, Polygon]]) -> list[Polygon]:
     """The pass polygons depth first: each pass, then the passes inside it (the larger part
     first), so that the machine finishes one part of the field before the next."""
     children: dict[int, list[int]] = {i: [] for i in range(len(found))}
-    roots = []
+    roots: list[int] = []
     for i, (k, poly) in enumerate(found):
         inside = poly.representative_point()
         parent = next(
