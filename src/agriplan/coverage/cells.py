@@ -609,6 +609,7 @@ def decompose(
     angle_rad: float | None = None,
     simplify_m: float = DEFAULT_SIMPLIFY_M,
     min_cell_area_m2: float | None = None,
+    like: Polygon | None = None,
 ) -> Decomposition:
     """Split a workable area into cells the single-cell planner can cover, at the lowest cost.
 
@@ -631,6 +632,9 @@ def decompose(
         Vertex jitter ignored while sweeping, metres.
     min_cell_area_m2 : float, optional
         Cells smaller than this join a neighbour; default ``4 * width_m**2``.
+    like : shapely.Polygon, optional
+        A polygon whose longest edges give the directions to try instead of ``region``'s (the
+        field round an area that headland passes have rounded).
 
     Returns
     -------
@@ -648,7 +652,7 @@ def decompose(
     shape = region.simplify(simplify_m) if simplify_m > 0 else region
     if not isinstance(shape, Polygon) or not shape.is_valid or shape.is_empty:
         shape = region
-    angles = [angle_rad] if angle_rad is not None else candidate_angles(shape)
+    angles = [angle_rad] if angle_rad is not None else candidate_angles(like or shape)
     candidates: list[Decomposition] = []
 
     if not shape.interiors:

@@ -18,7 +18,7 @@ from shapely.geometry.base import BaseGeometry
 from shapely.geometry.polygon import orient
 
 from agriplan.coverage.direction import Direction
-from agriplan.coverage.headlands import HeadlandPass, Headlands, make_headlands
+from agriplan.coverage.headlands import HeadlandPass, Headlands, largest_polygon, make_headlands
 from agriplan.coverage.tracks import TrackLayout, crosses_in_one_piece, layout_tracks
 from agriplan.coverage.types import CoverageOptions, Pose, Segment
 from agriplan.machine import Machine
@@ -96,9 +96,12 @@ def make_layout(
     anchor = None
     if direction.anchor is not None:
         anchor = frame.point_to_local(*direction.anchor)[1]
-    # a cell without headlands turns in its neighbours: its tracks may sweep into them too,
-    # so that an end oblique to the tracks is worked to the cell's edge
-    limit = local_region if passes == 0 else local
+    # a cell without headlands turns in its neighbours: its tracks may sweep up to a width
+    # into them too, so that an end oblique to the tracks is worked to the cell's edge
+    limit = local
+    if passes == 0:
+        reach = local.buffer(machine.width_m, join_style="mitre")
+        limit = largest_polygon(shapely.intersection(local_region, reach))
     tracks = layout_tracks(heads.w_area, limit, machine.width_m, options.remainder, anchor)
     if tracks.single_piece and not crosses_in_one_piece(local, machine.width_m):
         tracks = replace(tracks, single_piece=False)

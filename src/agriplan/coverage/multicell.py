@@ -431,7 +431,8 @@ def _ringed_route(
     angles: list[float | None] = []
     for part in inner_area(region, rings, machine):
         try:
-            inner = decompose(part, width_m=w, turn_radius_m=r, angle_rad=fixed)
+            # in the field's directions: the passes round the corners of the area inside
+            inner = decompose(part, width_m=w, turn_radius_m=r, angle_rad=fixed, like=region)
         except AgriplanError:
             continue
         cells.extend(inner.cells)

@@ -31,13 +31,14 @@ _GRID_M = 1e-6  # snap grid of the overlays, metres
 
 
 def field_rings(region: Polygon, machine: Machine, passes: int) -> list[LineString]:
-    """Closed headland passes round ``region`` at offsets ``(k + 0.5) * w``, counter-clockwise.
+    """Closed headland passes round ``region`` at offsets ``(k + 0.5) * w``.
 
     Each is the border at its offset with its corners rounded to the turning radius
     (:func:`agriplan.coverage.headlands.rounded_pass`). Where a narrow neck splits the offset
     area, each part gets its own pass, and a part too narrow for a pass at some offset gets
-    none there (its cells are then worked by tracks alone). The passes come part by part
-    (the largest first), outermost first within a part.
+    none there (its cells are then worked by tracks alone). The passes run counter-clockwise
+    and come part by part (the largest first), outermost first within a part. ``region`` has
+    no holes (a field with obstacles keeps headlands round every cell).
     """
     w, r = machine.width_m, machine.turn_radius_m
     found: list[tuple[int, Polygon]] = []
