@@ -156,3 +156,19 @@ def test_a_concave_field_is_planned_inside_passes_round_it_and_covers_more(monke
     per_cell = plan_multicell(field, FORWARD, effort_s=20.0)
     assert "rings" not in per_cell.strategy
     assert covered_ratio(plan) > covered_ratio(per_cell) + 0.002
+
+
+def test_the_area_inside_the_passes_is_cut_in_the_fields_own_directions() -> None:
+    from agriplan.coverage.cells import decompose
+
+    # a U: the passes round its corners, whose chords point every way; the cells inside are
+    # swept along the field's edges
+    field = box(0, 0, 160, 50).union(box(0, 0, 50, 130)).union(box(110, 0, 160, 130))
+    rings = field_rings(field, FORWARD, 3)
+    (inside,) = inner_area(field, rings, FORWARD)
+    deco = decompose(inside, width_m=3.0, turn_radius_m=5.0, like=field)
+    assert deco.n_cells >= 2
+    for angle in deco.angles:
+        if angle is not None:
+            gap = math.degrees(angle) % 90.0
+            assert min(gap, 90.0 - gap) < 0.5
