@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import pytest
 import shapely
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -172,3 +173,51 @@ def test_the_area_inside_the_passes_is_cut_in_the_fields_own_directions() -> Non
         if angle is not None:
             gap = math.degrees(angle) % 90.0
             assert min(gap, 90.0 - gap) < 0.5
+
+
+@pytest.mark.parametrize(
+    ("width", "radius", "wkt_text", "grid"),
+    [
+        # arcs of radius R = w/2: the strips swept along them fold over themselves
+        (
+            12.0,
+            6.0,
+            "POLYGON ((-461.7 -445.8, -411.2 -354.4, -405.2 -320.4, -412.2 -312.8, "
+            "-402.3 -303.7, -392 -244.1, -345.3 -252.2, -351.5 -287.9, -305.5 -313.3, "
+            "-398.1 -481, -461.7 -445.8))",
+            0.0,
+        ),
+        # mending a sharp corner would take a transit through a neck narrower than the implement
+        (
+            12.0,
+            6.0,
+            "POLYGON ((-397.4 14.8, -424.8 127.5, -377.3 139, -376.2 186.5, -402.9 189.5, "
+            "-394.3 264.3, -302.1 253.7, -310.7 178.9, -364 185.1, -365 142, -363.3 142.4, "
+            "-335.9 29.7, -397.4 14.8))",
+            0.0,
+        ),
+        # a field on a 0.1 m precision grid: its offsets would snap to the grid
+        (
+            3.0,
+            5.0,
+            "POLYGON ((-401.3 92.3, -353.2 33.5, -252.6 68.2, -246.6 -59.9, -321.5 -113.1, "
+            "-395.6 -105.8, -420.9 -44.7, -420.2 -7.2, -462.2 51.9, -401.3 92.3))",
+            0.1,
+        ),
+    ],
+)
+def test_fields_that_broke_the_planner_are_planned_safely(
+    width: float, radius: float, wkt_text: str, grid: float
+) -> None:
+    from shapely import wkt
+
+    from agriplan.coverage import plan_coverage
+
+    polygon = wkt.loads(wkt_text)
+    if grid:
+        polygon = shapely.set_precision(polygon, grid)
+    field = Field(polygon)
+    plan = plan_coverage(field, Machine(width_m=width, turn_radius_m=radius))
+    assert_path_continuous(plan.segments)
+    assert outside_area(plan) < 0.5 * max(field.area_ha, 1.0)
+    assert covered_ratio(plan) > 0.9

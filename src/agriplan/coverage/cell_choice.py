@@ -32,6 +32,7 @@ from agriplan.coverage.driving import (
     repair_manoeuvres,
     reverse_segments,
 )
+from agriplan.coverage.metrics import swept_area
 from agriplan.coverage.shuttle import long_axis
 from agriplan.coverage.strip import plan_strip_cell
 from agriplan.coverage.transit import TransitGraph
@@ -277,12 +278,10 @@ def fewest_sharp(
 
 def manoeuvres_leaving(cp: CellPlan, region: Polygon, width_m: float) -> int:
     """How many manoeuvres of ``cp`` sweep outside ``region`` (they did not fit)."""
-    moves = [s.geometry for s in cp.segments if s.kind is not SegmentKind.WORK]
+    moves = [s for s in cp.segments if s.kind is not SegmentKind.WORK]
     if not moves:
         return 0
-    swept = shapely.buffer(
-        np.array(moves, dtype=object), 0.5 * width_m, cap_style="flat", quad_segs=4
-    )
+    swept = np.array(swept_area(moves, width_m), dtype=object)
     return int((shapely.area(shapely.difference(swept, region)) > 0.01).sum())
 
 

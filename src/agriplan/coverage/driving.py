@@ -20,6 +20,7 @@ from shapely.geometry.base import BaseGeometry
 
 from agriplan.coverage.check import JOIN_TOLERANCE_M
 from agriplan.coverage.drivable import sharp_corner_segments, sharp_corners
+from agriplan.coverage.metrics import swept_area
 from agriplan.coverage.route import curve_inside, sample_curve
 from agriplan.coverage.transit import TransitGraph, shortest_transit
 from agriplan.coverage.turns.curve import Curve
@@ -29,6 +30,7 @@ from agriplan.coverage.types import (
     Segment,
     SegmentKind,
 )
+from agriplan.errors import UnreachableError
 from agriplan.machine import Machine
 
 __all__ = [
@@ -299,9 +301,11 @@ def _drivable_run(
             return None
         a = head.end if head is not None else run[0].start
         b = tail.start if tail is not None else run[-1].end
-        ends = [
-            s for s in (head, *transit_segments(tg, a, b, machine, step), tail) if s is not None
-        ]
+        try:
+            link = transit_segments(tg, a, b, machine, step)
+        except UnreachableError:
+            return None  # from the trimmed ends the way runs through a neck too narrow
+        ends = [s for s in (head, *link, tail) if s is not None]
         # the connection and the last and first R of the work either side
         near = [_trimmed(ends[0], max(0.0, ends[0].length_m - r), 0.0) or ends[0], *ends[1:]]
         near[-1] = _trimmed(near[-1], 0.0, max(0.0, near[-1].length_m - r)) or near[-1]
@@ -356,8 +360,8 @@ def _trimmed(seg: Segment, from_start_m: float, from_end_m: float) -> Segment | 
 
 
 def _violates(segs: Sequence[Segment], workable: BaseGeometry, half: float) -> bool:
-    lines = np.array([sg.geometry for sg in segs], dtype=object)
-    swept = shapely.buffer(lines, half, cap_style="flat", join_style="round", quad_segs=4)
+    # swept_area repairs the strip of an arc as tight as half the width (it folds over itself)
+    swept = np.array(swept_area(segs, 2.0 * half), dtype=object)
     return bool((shapely.area(shapely.difference(swept, workable)) > 0.01).any())
 
 

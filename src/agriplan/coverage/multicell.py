@@ -424,7 +424,10 @@ def _ringed_route(
     passes = options.headland_passes
     if passes is None:
         passes = auto_headland_passes(machine)
-    rings = field_rings(region, machine, passes) if passes > 0 else []
+    if passes * w < r + w:
+        # no room for a turn once a track end sweeps half a width into the passes
+        return None
+    rings = field_rings(region, machine, passes)
     if not rings:
         return None
     cells: list[Polygon] = []
@@ -432,7 +435,14 @@ def _ringed_route(
     for part in inner_area(region, rings, machine):
         try:
             # in the field's directions: the passes round the corners of the area inside
-            inner = decompose(part, width_m=w, turn_radius_m=r, angle_rad=fixed, like=region)
+            inner = decompose(
+                part,
+                width_m=w,
+                turn_radius_m=r,
+                angle_rad=fixed,
+                like=region,
+                min_cell_area_m2=(2.0 * r + w) * w,
+            )
         except AgriplanError:
             continue
         cells.extend(inner.cells)

@@ -41,6 +41,7 @@ def field_rings(region: Polygon, machine: Machine, passes: int) -> list[LineStri
     no holes (a field with obstacles keeps headlands round every cell).
     """
     w, r = machine.width_m, machine.turn_radius_m
+    region = _gridless(region)
     found: list[tuple[int, Polygon]] = []
     for k in range(passes):
         offset = (k + 0.5) * w
@@ -84,9 +85,11 @@ def inner_area(region: Polygon, rings: list[LineString], machine: Machine) -> li
 
     Parts with no room for one forward turn ((2R + w) square) are left out: the tips of sharp
     corners outside the outermost ring and the slivers between rings, which a forward-only
-    machine could not drive into and out of.
+    machine could not drive into and out of (so is a neck too short for one, where no pass
+    fits: headlands round every cell would work it along its length).
     """
     w, r = machine.width_m, machine.turn_radius_m
+    region = _gridless(region)
     if not rings:
         return [region]
     strips = shapely.buffer(
@@ -96,6 +99,12 @@ def inner_area(region: Polygon, rings: list[LineString], machine: Machine) -> li
     inner = shapely.difference(region, swept, grid_size=_GRID_M)
     parts = polygons_of(inner, min_area_m2=(2.0 * r + w) ** 2)
     return sorted(parts, key=lambda p: -p.area)
+
+
+def _gridless(region: Polygon) -> Polygon:
+    """``region`` without a precision grid: GEOS snaps the offsets of a polygon to its grid, and
+    a pass 5 cm off its offset would sweep outside."""
+    return Polygon(region.exterior.coords, [ring.coords for ring in region.interiors])
 
 
 def ring_plan(
