@@ -233,21 +233,32 @@ def _reachable_ways(ways: list[tuple[int, CellPlan]], between: np.ndarray) -> li
     return [i for i, (k, _) in enumerate(ways) if k in best]
 
 
+@dataclass(frozen=True)
+class _Setting:
+    """What every route over one field's cells shares: the fixed direction (if any), the
+    machine and options, where the machine may drive, the workable area, the small obstacles,
+    how many ways each cell is worked, the transit graph and the sampling step."""
+
+    fixed: float | None
+    machine: Machine
+    options: CoverageOptions
+    drive_region: Polygon
+    workable: BaseGeometry
+    small: tuple[Polygon, ...]
+    ways_per_cell: int
+    tg: TransitGraph
+    step: float
+
+
 def _straight_route(
-    deco: Decomposition,
-    fixed: float | None,
-    machine: Machine,
-    options: CoverageOptions,
-    drive_region: Polygon,
-    workable: BaseGeometry,
-    small: tuple[Polygon, ...],
-    ways_per_cell: int,
-    tg: TransitGraph,
-    step: float,
-    deadline: float = math.inf,
+    deco: Decomposition, setting: _Setting, deadline: float = math.inf
 ) -> tuple[list[CellPlan], list[Segment], dict[str, float], str]:
     """Plan every cell, choose their order and ways, and chain them with transits."""
     from agriplan.coverage import obstacles as obst
+
+    fixed, machine, options = setting.fixed, setting.machine, setting.options
+    drive_region, workable, small = setting.drive_region, setting.workable, setting.small
+    ways_per_cell, tg, step = setting.ways_per_cell, setting.tg, setting.step
 
     w, r = machine.width_m, machine.turn_radius_m
     plans: list[CellPlan] = []
@@ -402,23 +413,17 @@ Candidate = tuple[list[CellPlan], list[Segment], dict[str, float], str]
 
 
 def _ringed_route(
-    region: Polygon,
-    fixed: float | None,
-    machine: Machine,
-    options: CoverageOptions,
-    drive_region: Polygon,
-    workable: BaseGeometry,
-    small: tuple[Polygon, ...],
-    ways_per_cell: int,
-    tg: TransitGraph,
-    step: float,
-    deadline: float = math.inf,
+    region: Polygon, setting: _Setting, deadline: float = math.inf
 ) -> Candidate | None:
     """The field with headland passes all round it (:mod:`agriplan.coverage.rings`) and its
     inside cut into cells worked by tracks alone, which turn in the passes or in the
     neighbouring cells; the passes first (harvest, spray) or last (plough). None when the
     field has no room for the passes or nothing is left inside them."""
     from agriplan.coverage import obstacles as obst
+
+    fixed, machine, options = setting.fixed, setting.machine, setting.options
+    drive_region, workable, small = setting.drive_region, setting.workable, setting.small
+    tg, step = setting.tg, setting.step
 
     w, r = machine.width_m, machine.turn_radius_m
     passes = options.headland_passes
@@ -459,15 +464,7 @@ def _ringed_route(
     try:
         chosen, segments, counts, strategy = _straight_route(
             Decomposition(tuple(cells), tuple(angles), (), "rings", 0.0),
-            fixed,
-            machine,
-            inside,
-            drive_region,
-            workable,
-            small,
-            ways_per_cell,
-            tg,
-            step,
+            replace(setting, options=inside),
             deadline=deadline,
         )
     except InfeasiblePlanError:
@@ -699,18 +696,20 @@ def plan_multicell(
 
     tg = transit_graph(workable, 0.5 * w)
     curved = _curved_candidate(region_poly, large, machine, options, drive_region, small, tg, step)
-    route_args = (fixed, machine, options, drive_region, workable, small, ways_per_cell, tg, step)
+    setting = _Setting(
+        fixed, machine, options, drive_region, workable, small, ways_per_cell, tg, step
+    )
     deadline = t0 + FALLBACK_SHARE * effort_s
 
     def ringed() -> Candidate | None:
-        return _ringed_route(region_poly, *route_args, deadline=deadline)
+        return _ringed_route(region_poly, setting, deadline=deadline)
 
     refusals: list[InfeasiblePlanError] = []
 
     def straight() -> Candidate | None:
         deco = decompose(region_poly, width_m=w, turn_radius_m=r, angle_rad=fixed)
         try:
-            return _straight_route(deco, *route_args, deadline=deadline)
+            return _straight_route(deco, setting, deadline=deadline)
         except InfeasiblePlanError as err:
             refusals.append(err)  # raised when no other way gives a plan
             return None
