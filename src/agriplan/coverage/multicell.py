@@ -34,6 +34,7 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from dataclasses import field as dc_field
 
 import numpy as np
 import shapely
@@ -545,35 +546,50 @@ def _worked_area(segments: Sequence[Segment], workable: BaseGeometry, width_m: f
     return float(shapely.union_all(swept).intersection(workable).area)
 
 
-def _prefer(
-    first: tuple[Segment, ...] | list[Segment],
-    other: tuple[Segment, ...] | list[Segment],
-    workable: BaseGeometry,
-    machine: Machine,
-    options: CoverageOptions,
-) -> bool:
-    """Whether the ``first`` route beats the ``other``.
+@dataclass
+class _Judge:
+    """Compares routes over one field; the area each route works is measured once."""
 
-    The work comes first: a route whose score (the area it works, less
-    :data:`~agriplan.coverage.cell_choice.MISFIT_TURNS` forward turns' width of work for each
-    sharp corner, as cells are judged) is :data:`COVERAGE_MARGIN` of the workable area higher
-    wins; between routes that score about the same, the objective decides
-    (:func:`judged_cost`).
-    """
-    diff = _route_score(first, workable, machine) - _route_score(other, workable, machine)
-    if abs(diff) > COVERAGE_MARGIN * float(workable.area):
-        return diff > 0
-    return judged_cost(first, workable, machine, options) < judged_cost(
-        other, workable, machine, options
+    workable: BaseGeometry
+    machine: Machine
+    options: CoverageOptions
+    _worked: dict[int, tuple[tuple[Segment, ...] | list[Segment], float]] = dc_field(
+        default_factory=dict
     )
 
+    def worked(self, segments: tuple[Segment, ...] | list[Segment]) -> float:
+        """Area of the field the route's work segments sweep, m²."""
+        hit = self._worked.get(id(segments))
+        if hit is None or hit[0] is not segments:
+            hit = (segments, _worked_area(segments, self.workable, self.machine.width_m))
+            self._worked[id(segments)] = hit
+        return hit[1]
 
-def _route_score(
-    segments: tuple[Segment, ...] | list[Segment], workable: BaseGeometry, machine: Machine
-) -> float:
-    w, r = machine.width_m, machine.turn_radius_m
-    sharp = len(sharp_corners(segments, r))
-    return _worked_area(segments, workable, w) - MISFIT_TURNS * (2.0 * r + w) * w * sharp
+    def prefer(
+        self, first: tuple[Segment, ...] | list[Segment], other: tuple[Segment, ...] | list[Segment]
+    ) -> bool:
+        """Whether the ``first`` route beats the ``other``.
+
+        The work comes first: a route whose score (the area it works, less
+        :data:`~agriplan.coverage.cell_choice.MISFIT_TURNS` forward turns' width of work for
+        each sharp corner, as cells are judged) is :data:`COVERAGE_MARGIN` of the workable
+        area higher wins; between routes that score about the same, the objective decides
+        (:func:`judged_cost`).
+        """
+        diff = self._score(first) - self._score(other)
+        if abs(diff) > COVERAGE_MARGIN * float(self.workable.area):
+            return diff > 0
+        return self._cost(first) < self._cost(other)
+
+    def _score(self, segments: tuple[Segment, ...] | list[Segment]) -> float:
+        w, r = self.machine.width_m, self.machine.turn_radius_m
+        sharp = len(sharp_corners(segments, r))
+        return self.worked(segments) - MISFIT_TURNS * (2.0 * r + w) * w * sharp
+
+    def _cost(self, segments: tuple[Segment, ...] | list[Segment]) -> float:
+        return judged_cost(
+            segments, self.workable, self.machine, self.options, self.worked(segments)
+        )
 
 
 def judged_cost(
@@ -581,19 +597,17 @@ def judged_cost(
     workable: BaseGeometry,
     machine: Machine,
     options: CoverageOptions,
+    covered_m2: float | None = None,
 ) -> float:
     """A route's cost in the objective's terms, plus the driving its unworked area would need.
 
     Unworked area counts as that area divided by the working width (metres of work still to
     do), or that many tracks' worth of manoeuvres for the ``manoeuvres`` objective, so a route
-    that leaves ground unworked does not win by driving less.
+    that leaves ground unworked does not win by driving less. ``covered_m2``, the area the
+    route works, is measured when not given.
     """
     w = machine.width_m
-    work = [sg.geometry for sg in segments if sg.kind is SegmentKind.WORK]
-    covered = 0.0
-    if work:
-        swept = shapely.buffer(np.array(work, dtype=object), 0.5 * w, cap_style="flat")
-        covered = float(shapely.union_all(swept).intersection(workable).area)
+    covered = _worked_area(segments, workable, w) if covered_m2 is None else covered_m2
     missing = max(float(workable.area) - covered, 0.0) / w
     if options.objective is Objective.MANOEUVRES:
         missing /= max(math.sqrt(float(workable.area)), 1.0)
@@ -721,13 +735,14 @@ def plan_multicell(
     ways = [straight] if large or machine.can_reverse else [straight, ringed]
     if len(ways) > 1 and region_poly.area < RINGS_SOLIDITY * region_poly.convex_hull.area:
         ways.reverse()
+    judge = _Judge(workable, machine, options)
     candidates = [ways[0]()]
     first = candidates[0]
     if len(ways) > 1 and (
         first is None
         or (
             time.perf_counter() - t0 < SECOND_WAY_SHARE * effort_s
-            and _worked_area(first[1], workable, w) < GOOD_CELL_COVERAGE * workable.area
+            and judge.worked(first[1]) < GOOD_CELL_COVERAGE * workable.area
         )
     ):
         candidates.append(ways[1]())
@@ -736,13 +751,11 @@ def plan_multicell(
     counts: dict[str, float] = {}
     cells_strategy = ""
     for got in candidates:
-        if got is not None and (
-            not segments or _prefer(got[1], segments, workable, machine, options)
-        ):
+        if got is not None and (not segments or judge.prefer(got[1], segments)):
             chosen, segments, counts, cells_strategy = got
     if curved is not None:
         c_chosen, c_segments, c_counts = curved
-        if not segments or _prefer(c_segments, segments, workable, machine, options):
+        if not segments or judge.prefer(c_segments, segments):
             chosen, segments, counts, cells_strategy = c_chosen, c_segments, c_counts, "curved"
     if not segments:
         if refusals:
