@@ -554,7 +554,7 @@ class _Judge:
     machine: Machine
     options: CoverageOptions
     _worked: dict[int, tuple[tuple[Segment, ...] | list[Segment], float]] = dc_field(
-        default_factory=dict
+        default_factory=dict, init=False, repr=False
     )
 
     def worked(self, segments: tuple[Segment, ...] | list[Segment]) -> float:
