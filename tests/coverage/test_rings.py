@@ -13,6 +13,7 @@ from shapely.geometry import LinearRing, LineString, Polygon, box
 from agriplan.coverage.cell_plan import plan_cell
 from agriplan.coverage.drivable import sharp_corners
 from agriplan.coverage.multicell import plan_multicell
+from agriplan.coverage.planner import plan_coverage
 from agriplan.coverage.rings import field_rings, inner_area, ring_plan
 from agriplan.coverage.transit import transit_graph
 from agriplan.coverage.types import CoverageOptions, Objective, Segment, SegmentKind
@@ -101,13 +102,53 @@ def test_a_field_pinched_by_a_neck_gets_passes_round_each_part_one_part_after_th
     assert sides[:first_right] and set(sides[:first_right]) <= {"left", "both"}
 
 
-def test_slivers_and_corner_tips_are_not_inside() -> None:
-    # a sharp corner (about 30 degrees): the tip outside the outermost pass has no room for a turn
+def test_corner_tips_too_small_for_a_track_are_not_inside() -> None:
+    # a sharp corner (about 30 degrees): what the passes leave there is kept only where one
+    # track and its turn ((2R + w) x w) would fit
     field = Polygon([(0, 0), (160, 0), (160, 90)])
     rings = field_rings(field, FORWARD, 3)
     parts = inner_area(field, rings, FORWARD)
-    assert all(p.area >= (2 * 5.0 + 3.0) ** 2 for p in parts)
-    assert all(p.distance(Polygon(rings[-1].coords).exterior) < 1.5 + 1e-6 for p in parts)
+    assert all(p.area >= (2 * 5.0 + 3.0) * 3.0 for p in parts)
+    # the area inside the innermost pass, and the small parts it leaves between the passes
+    inside = [p for p in parts if p.distance(Polygon(rings[-1].coords).exterior) < 1.5 + 1e-6]
+    assert max(p.area for p in parts) == max(p.area for p in inside)
+
+
+def _neck_field() -> Polygon:
+    """Two squares joined by a neck 22 m wide and 8 m long: the third pass splits in two."""
+    return shapely.union_all([box(0, 0, 60, 60), box(59, 19, 69, 41), box(68, 0, 128, 60)])
+
+
+def test_a_small_part_left_between_the_passes_at_a_neck_is_worked() -> None:
+    field = _neck_field()
+    rings = field_rings(field, FORWARD, 3)
+    small = [p for p in inner_area(field, rings, FORWARD) if p.area < (2 * 5.0 + 3.0) ** 2]
+    assert len(small) == 1  # at the neck, between the two parts' inner passes
+    plan = plan_coverage(Field(boundary=field), FORWARD)
+    assert "rings" in plan.strategy
+    worked = shapely.union_all(
+        [
+            s.geometry.buffer(1.5, cap_style="flat")
+            for s in plan.segments
+            if s.kind is SegmentKind.WORK
+        ]
+    )
+    assert small[0].intersection(worked).area > 0.99 * small[0].area
+    assert sharp_corners(plan.segments, 5.0) == []
+    assert outside_area(plan) < 0.05
+
+
+def test_small_parts_the_machine_cannot_drive_into_are_left_out() -> None:
+    # the tips between the passes at the sharp corners of a triangle: tracks there could not
+    # turn, so they are left unworked rather than planned with places the machine cannot drive
+    field = Polygon([(0, 0), (220, 0), (120, 50), (40, 60)])
+    rings = field_rings(field, FORWARD, 3)
+    small = [p for p in inner_area(field, rings, FORWARD) if p.area < (2 * 5.0 + 3.0) ** 2]
+    assert len(small) >= 2
+    plan = plan_coverage(Field(boundary=field), FORWARD)
+    assert "rings" in plan.strategy
+    assert sharp_corners(plan.segments, 5.0) == []
+    assert outside_area(plan) < 0.05
 
 
 def test_the_rings_are_worked_one_after_another_and_end_where_the_work_inside_starts() -> None:

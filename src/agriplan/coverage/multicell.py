@@ -47,7 +47,9 @@ from agriplan.coverage.cell_choice import (
     MISFIT_TURNS,
     covered_area,
     fewest_sharp,
+    manoeuvres_leaving,
     plan_cell_robust,
+    plan_once,
     second_way,
 )
 from agriplan.coverage.cell_order import order_cells
@@ -64,6 +66,7 @@ from agriplan.coverage.driving import (
 from agriplan.coverage.headlands import auto_headland_passes
 from agriplan.coverage.metrics import compute_metrics
 from agriplan.coverage.rings import field_rings, inner_area, ring_plan
+from agriplan.coverage.shuttle import long_axis
 from agriplan.coverage.transit import TransitGraph, transit_graph
 from agriplan.coverage.types import (
     CellPlan,
@@ -252,9 +255,14 @@ class _Setting:
 
 
 def _straight_route(
-    deco: Decomposition, setting: _Setting, deadline: float = math.inf
+    deco: Decomposition,
+    setting: _Setting,
+    deadline: float = math.inf,
+    optional: tuple[Polygon, ...] = (),
 ) -> tuple[list[CellPlan], list[Segment], dict[str, float], str]:
-    """Plan every cell, choose their order and ways, and chain them with transits."""
+    """Plan every cell, choose their order and ways, and chain them with transits. A cell in
+    one of the ``optional`` areas whose plan the machine cannot drive (a manoeuvre that leaves
+    the field, or a sharp corner on the way in or out) is left unworked."""
     from agriplan.coverage import obstacles as obst
 
     fixed, machine, options = setting.fixed, setting.machine, setting.options
@@ -268,8 +276,12 @@ def _straight_route(
     # plan when the fall-backs' time is up keep the plain track order (the order searches take
     # about half of a cell's planning), so that the plan comes out about on time ...
     plain = replace(options, ordering=Strategy.BOUSTROPHEDON)
-    per_cell = []
-    for cell, angle in zip(deco.cells, deco.angles, strict=True):
+    per_cell: list[list[CellPlan]] = []
+    extra = [_within_any(cell, optional) for cell in deco.cells]
+    for cell, angle, spare in zip(deco.cells, deco.angles, extra, strict=True):
+        if spare:
+            per_cell.append([])  # planned last, in the time left
+            continue
         late = options.ordering is None and time.perf_counter() > deadline
         per_cell.append(
             plan_cell_robust(
@@ -286,7 +298,7 @@ def _straight_route(
     # ... then the budget goes to the fall-backs of the cells leaving the most area unworked
     short = []
     for k, (cell, got) in enumerate(zip(deco.cells, per_cell, strict=True)):
-        if len(got) == 1:
+        if len(got) == 1 and not extra[k]:
             missing = cell.area - covered_area(got, cell, w)
             if missing > (1.0 - GOOD_CELL_COVERAGE) * cell.area:
                 short.append((missing, k))
@@ -305,7 +317,7 @@ def _straight_route(
             tg=tg,
         )
     for k, (cell, got) in enumerate(zip(deco.cells, per_cell, strict=True)):
-        if len(got) == 1 and time.perf_counter() < deadline:
+        if len(got) == 1 and not extra[k] and time.perf_counter() < deadline:
             per_cell[k] = [
                 fewest_sharp(
                     cell,
@@ -320,8 +332,11 @@ def _straight_route(
                     deadline,
                 )
             ]
-    for cell, got in zip(deco.cells, per_cell, strict=True):
-        if not got:
+    for k, (cell, angle) in enumerate(zip(deco.cells, deco.angles, strict=True)):
+        if extra[k] and time.perf_counter() < deadline:
+            per_cell[k] = _spare_plan(cell, angle, setting)
+    for cell, got, spare in zip(deco.cells, per_cell, extra, strict=True):
+        if not got and not spare:
             skipped += cell.area
         plans.extend(got)
     if small:
@@ -391,22 +406,66 @@ def _straight_route(
             f"{err}; or allow driving outside the boundary between the cells"
         ) from err
 
-    segments: list[Segment] = []
     chosen = [ways[n][1] for n in route.nodes]
-    first = chosen[0]
-    start_pose = _area_point(options.entry, first.start, tg)
-    here: Pose | None = start_pose
-    for cp in chosen:
-        if here is not None:
-            segments.extend(transit_segments(tg, here, cp.start, machine, step))
-        segments.extend(cp.segments)
-        here = cp.end
-    end_pose = _area_point(options.exit, chosen[-1].end, tg)
-    if end_pose is not None and here is not None:
-        segments.extend(transit_segments(tg, here, end_pose, machine, step))
+    leads, tail = _chain(chosen, setting)
+    awkward = {
+        k
+        for k, cp in enumerate(chosen)
+        if _within_any(cp.cell, optional) and _hard_to_reach(k, chosen, leads, tail, r)
+    }
+    if awkward and len(awkward) < len(chosen):
+        chosen = [cp for k, cp in enumerate(chosen) if k not in awkward]
+        leads, tail = _chain(chosen, setting)
+    segments = [sg for lead, cp in zip(leads, chosen, strict=True) for sg in (*lead, *cp.segments)]
+    segments.extend(tail)
 
     counts = {"repaired": float(repaired), "skipped": skipped}
     return chosen, segments, counts, route.strategy
+
+
+def _spare_plan(cell: Polygon, angle: float | None, setting: _Setting) -> list[CellPlan]:
+    """A small cell's one plan, worked along ``angle`` (its long axis when None), without
+    fall-backs; none when one of its manoeuvres leaves the field."""
+    machine, region = setting.machine, setting.drive_region
+    along = long_axis(cell) if angle is None else angle
+    cp = plan_once(cell, along, machine, setting.options, region)
+    if cp is None or manoeuvres_leaving(cp, region, machine.width_m):
+        return []
+    return [cp]
+
+
+def _within_any(cell: Polygon, areas: tuple[Polygon, ...]) -> bool:
+    """Whether ``cell`` lies in one of ``areas``."""
+    inside = cell.representative_point()
+    return any(a.covers(inside) for a in areas)
+
+
+def _chain(chosen: list[CellPlan], setting: _Setting) -> tuple[list[list[Segment]], list[Segment]]:
+    """The transits that lead to each cell plan in turn (from the I-area to the first), and
+    the one from the last to the O-area."""
+    tg, machine, step, options = setting.tg, setting.machine, setting.step, setting.options
+    here: Pose | None = _area_point(options.entry, chosen[0].start, tg)
+    leads: list[list[Segment]] = []
+    for cp in chosen:
+        leads.append([] if here is None else transit_segments(tg, here, cp.start, machine, step))
+        here = cp.end
+    end_pose = _area_point(options.exit, chosen[-1].end, tg)
+    tail = [] if end_pose is None else transit_segments(tg, chosen[-1].end, end_pose, machine, step)
+    return leads, tail
+
+
+def _hard_to_reach(
+    k: int,
+    chosen: list[CellPlan],
+    leads: list[list[Segment]],
+    tail: list[Segment],
+    radius: float,
+) -> bool:
+    """Whether the ``k``-th cell plan, with the transits into and out of it and the ends of the
+    plans either side, has a corner the machine cannot drive."""
+    before = list(chosen[k - 1].segments[-1:]) if k > 0 else []
+    after = [*leads[k + 1], *chosen[k + 1].segments[:1]] if k + 1 < len(chosen) else list(tail)
+    return bool(sharp_corners([*before, *leads[k], *chosen[k].segments, *after], radius))
 
 
 Candidate = tuple[list[CellPlan], list[Segment], dict[str, float], str]
@@ -438,7 +497,15 @@ def _ringed_route(
         return None
     cells: list[Polygon] = []
     angles: list[float | None] = []
-    for part in inner_area(region, rings, machine):
+    parts = inner_area(region, rings, machine)
+    # parts with no room for one forward turn are worked only where the machine can drive them
+    turn_room = (2.0 * r + w) ** 2
+    crumbs = [p for p in parts if p.area < turn_room]
+    for part in parts:
+        if part.area < turn_room:
+            cells.append(part)
+            angles.append(fixed)  # planned along its long axis unless the user fixed one
+            continue
         try:
             # in the field's directions: the passes round the corners of the area inside
             inner = decompose(
@@ -467,6 +534,7 @@ def _ringed_route(
             Decomposition(tuple(cells), tuple(angles), (), "rings", 0.0),
             replace(setting, options=inside),
             deadline=deadline,
+            optional=tuple(crumbs),
         )
     except InfeasiblePlanError:
         return None

@@ -83,10 +83,10 @@ def _nested_order(found: list[tuple[int, Polygon]]) -> list[Polygon]:
 def inner_area(region: Polygon, rings: list[LineString], machine: Machine) -> list[Polygon]:
     """The parts of ``region`` the rings' implement strips leave, largest first.
 
-    Parts with no room for one forward turn ((2R + w) square) are left out: the tips of sharp
-    corners outside the outermost ring and the slivers between rings, which a forward-only
-    machine could not drive into and out of (so is a neck too short for one, where no pass
-    fits: headlands round every cell would work it along its length).
+    Parts too small for one track and its forward turn ((2R + w) x w) are left out. Smaller
+    parts than a turn's square ((2R + w)²), such as the tips of sharp corners and the slivers
+    left between rings at a neck, are kept: the planner works them only where the machine
+    can drive into and out of them.
     """
     w, r = machine.width_m, machine.turn_radius_m
     region = _gridless(region)
@@ -97,7 +97,7 @@ def inner_area(region: Polygon, rings: list[LineString], machine: Machine) -> li
     )
     swept = shapely.union_all(strips, grid_size=_GRID_M)
     inner = shapely.difference(region, swept, grid_size=_GRID_M)
-    parts = polygons_of(inner, min_area_m2=(2.0 * r + w) ** 2)
+    parts = polygons_of(inner, min_area_m2=(2.0 * r + w) * w)
     return sorted(parts, key=lambda p: -p.area)
 
 
