@@ -55,9 +55,26 @@ def outside_area(plan: CoveragePlan) -> float:
     """Area swept outside the boundary: each segment's strip minus the field, summed."""
     half = 0.5 * plan.machine.width_m
     field = plan.field.boundary
-    return float(
-        sum(s.geometry.buffer(half, cap_style="flat").difference(field).area for s in plan.segments)
-    )
+    return float(sum(_strip(s.geometry, half).difference(field).area for s in plan.segments))
+
+
+def _strip(line, half: float):
+    """The implement's strip along ``line``: the line buffered with flat ends or, where that
+    folds over itself (an arc tighter than half the width), the union of the hulls of the
+    cross-sections at both ends of each piece and of discs at the inner vertices."""
+    strip = line.buffer(half, cap_style="flat")
+    if strip.is_valid:
+        return strip
+    xy = np.asarray(line.coords)[:, :2]
+    xy = xy[np.concatenate([[True], np.hypot(*np.diff(xy, axis=0).T) > 1e-9])]
+    d = np.diff(xy, axis=0)
+    n = np.column_stack([-d[:, 1], d[:, 0]]) / np.hypot(d[:, 0], d[:, 1])[:, None] * half
+    quads = [
+        shapely.MultiPoint([a + m, a - m, b + m, b - m]).convex_hull
+        for a, b, m in zip(xy[:-1], xy[1:], n, strict=True)
+    ]
+    discs = [shapely.Point(p).buffer(half) for p in xy[1:-1]]
+    return shapely.union_all(quads + discs)
 
 
 def assert_covers(plan: CoveragePlan, ratio: float = 0.995, outside_share: float = 1e-4) -> None:

@@ -237,6 +237,17 @@ def test_the_area_inside_the_passes_is_cut_in_the_fields_own_directions() -> Non
             "-335.9 29.7, -397.4 14.8))",
             0.0,
         ),
+        # 12 m / R 6 m: the safety check cut strips folded over themselves (a GEOS error)
+        (
+            12.0,
+            6.0,
+            "POLYGON ((-119.3 361.7, -156.6 385.2, -154.4 388.7, -197.7 416.1, -175.2 451.6, "
+            "-179.8 474.2, -158.1 478.7, -156.1 481.8, -152.9 479.7, -105.7 489.3, "
+            "-137.1 544.5, -115 557.2, -83.2 501.2, -50.2 553.2, -12.9 529.6, -28.5 505, "
+            "-24.2 505.9, -15.2 461.6, -55.9 453.2, -41.2 427.3, -56.4 418.5, -56 418.3, "
+            "-97.6 352.7, -117.1 365.1, -119.3 361.7))",
+            0.0,
+        ),
         # a field on a 0.1 m precision grid: its offsets would snap to the grid
         (
             3.0,

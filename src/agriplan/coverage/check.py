@@ -15,9 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
-from agriplan.coverage.types import (
-    Segment,
-)
+from agriplan.coverage.metrics import swept_area
+from agriplan.coverage.types import Segment
 from agriplan.errors import (
     InfeasiblePlanError,
 )
@@ -93,8 +92,7 @@ def check_plan(field: Field, machine: Machine, segments: Sequence[Segment]) -> P
     lines = np.array([s.geometry for s in segments], dtype=object)
     if not len(lines):
         return PlanCheck(gap, 0.0, 0.0, 0.0)
-    half = 0.5 * machine.width_m
-    sweeps = shapely.buffer(lines, half, cap_style="flat", join_style="round", quad_segs=4)
+    sweeps = np.array(swept_area(segments, machine.width_m), dtype=object)
     obstacle_path = 0.0
     obstacle_swept = 0.0
     if field.obstacles:
