@@ -248,6 +248,15 @@ def test_the_area_inside_the_passes_is_cut_in_the_fields_own_directions() -> Non
             "-97.6 352.7, -117.1 365.1, -119.3 361.7))",
             0.0,
         ),
+        # 6 m / R 6 m: a piece of a cell cut at its concave vertices, turned into the track
+        # frame, crossed itself (a GEOS error)
+        (
+            6.0,
+            6.0,
+            "POLYGON ((377.8 -11.4, 347.6 -7.1, 353.7 35.9, 383.9 31.6, 390.3 76, 424.4 71.1, "
+            "405.6 -60.6, 371.5 -55.7, 377.8 -11.4))",
+            0.0,
+        ),
         # a field on a 0.1 m precision grid: its offsets would snap to the grid
         (
             3.0,

@@ -83,13 +83,13 @@ def make_layout(
 ) -> CellLayout:
     c = cell.centroid
     frame = TrackFrame(c.x, c.y, direction.angle_rad)
-    local = orient(frame.to_local(cell), 1.0)
-    local_region = frame.to_local(region)
+    local = orient(_valid(frame.to_local(cell)), 1.0)
+    local_region = _valid(frame.to_local(region))
     if all_around is None:
         all_around = bool(options.headland_all_around)
     if all_around:
         # rings all around do not depend on the direction: made once, turned into the frame
-        centred = orient(affinity.translate(cell, -c.x, -c.y), 1.0)
+        centred = orient(_valid(affinity.translate(cell, -c.x, -c.y)), 1.0)
         heads = _rotated(_ring_headlands(centred.wkb, machine, passes), -direction.angle_rad)
     else:
         heads = make_headlands(local, machine, passes, all_around=False)
@@ -106,6 +106,14 @@ def make_layout(
     if tracks.single_piece and not crosses_in_one_piece(local, machine.width_m):
         tracks = replace(tracks, single_piece=False)
     return CellLayout(frame, local, local_region, heads, tracks)
+
+
+def _valid(poly: Polygon) -> Polygon:
+    """``poly`` itself, or repaired where turning it into the frame moved a vertex that touched
+    an edge across it (its largest part)."""
+    if poly.is_valid:
+        return poly
+    return largest_polygon(shapely.make_valid(poly))
 
 
 @functools.lru_cache(maxsize=32)

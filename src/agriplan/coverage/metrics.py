@@ -109,7 +109,11 @@ def compute_metrics(
             shapely.area(shapely.intersection(swept_work[~within], workable)).sum()
         )
     covered_geom = robust_union(swept_work) if len(swept_work) else None
-    covered = float(covered_geom.intersection(workable).area) if covered_geom is not None else 0.0
+    covered = (
+        float(shapely.intersection(covered_geom, workable, grid_size=UNION_GRID_M).area)
+        if covered_geom is not None
+        else 0.0
+    )
     overlap = max(0.0, inside_area - covered)
     swept_all = np.array(swept_area(segments, w), dtype=object)
     if len(swept_all):
