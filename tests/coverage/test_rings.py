@@ -151,6 +151,29 @@ def test_small_parts_the_machine_cannot_drive_into_are_left_out() -> None:
     assert outside_area(plan) < 0.05
 
 
+_NOTCHED = (
+    "POLYGON ((-33.9 214.1, 6.4 245.5, -26.2 259.4, -5 309.1, 30.8 293.8, 11.9 249.7, "
+    "116.9 331.2, 144.6 295.7, 53.3 224.7, 66.7 214.8, 102.6 257.6, 114.3 247.9, 79 205.7, "
+    "95.5 193.7, 69.3 157.9, 50.6 171.7, 46 166.3, 34.3 176, 38.2 180.8, 22.8 192, "
+    "38.3 213.1, -6.3 178.5, -33.9 214.1))"
+)
+
+
+def test_passes_keep_their_offset_next_to_rounded_concave_corners() -> None:
+    # a field of arms and notches: the arcs rounding its concave corners are drawn as chords,
+    # which tilted the straight piece after one 1.7 cm towards the boundary (1.1 m2 outside;
+    # the plan was refused as unsafe)
+    field = shapely.from_wkt(_NOTCHED)
+    rings = field_rings(field, FORWARD, 3)
+    assert len(rings) >= 3
+    for ring in rings:
+        assert ring.distance(field.exterior) > 1.5 - 0.005
+        assert shapely.buffer(ring, 1.5, cap_style="flat").difference(field).area < 1e-3
+    pond = shapely.Point(44.74, 190.46).buffer(2.5)
+    plan = plan_coverage(Field(boundary=field, obstacles=(pond,)), FORWARD)
+    assert outside_area(plan) < 0.5
+
+
 def test_the_rings_are_worked_one_after_another_and_end_where_the_work_inside_starts() -> None:
     field = box(0, 0, 120, 80)
     rings = field_rings(field, FORWARD, 3)

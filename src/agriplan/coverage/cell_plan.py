@@ -195,7 +195,7 @@ def _uncovered_cost(
     Routes over one layout mostly work the same pieces in other orders: the covered area of a
     set of work pieces is measured once (``memo``, keyed by the cell and the pieces whatever
     their order and direction)."""
-    from agriplan.coverage.metrics import UNION_GRID_M, robust_union, swept_area
+    from agriplan.coverage.metrics import robust_intersection, robust_union, swept_area
 
     work = [s for s in segments if s.kind is SegmentKind.WORK]
     if not work:
@@ -205,8 +205,7 @@ def _uncovered_cost(
     missing = memo.get(key)
     if missing is None:
         covered = robust_union(swept_area(work, machine.width_m))
-        inside = shapely.intersection(covered, lay.cell, grid_size=UNION_GRID_M)
-        missing = float(lay.cell.area - inside.area)
+        missing = float(lay.cell.area - robust_intersection(covered, lay.cell).area)
         memo[key] = missing
     metres = max(missing, 0.0) / machine.width_m
     if options.objective is Objective.MANOEUVRES:

@@ -36,6 +36,7 @@ __all__ = [
     "largest_polygon",
     "make_headlands",
     "rounded_pass",
+    "within_offset",
 ]
 
 SIDE_TOLERANCE = 0.05
@@ -44,6 +45,7 @@ SIDE_TOLERANCE = 0.05
 _RING_RESOLUTION = 8
 _GRID_M = 1e-6  # snap grid of overlays, metres
 _ZIGZAG_M = 0.05  # pieces of a rounded pass shorter than this are merged, metres
+_STRAY_M = 0.005  # how much closer to the boundary than its offset a pass may run, metres
 _INSIDE_M = 0.005  # how far inside the disc rounding a concave corner the corner lies, beyond
 # the depth by which the disc's polygon cuts inside its circle, metres
 
@@ -155,7 +157,7 @@ def _pass_rings(cell: Polygon, width: float, radius: float, passes: int) -> list
         )
         if core.is_empty or core.area <= 1e-9:
             break
-        poly = rounded_pass(core, radius) if radius > 0 else core
+        poly = within_offset(rounded_pass(core, radius), cell, offset) if radius > 0 else core
         if poly.is_empty or poly.area <= 1e-9:
             break
         rings.append(orient(poly, 1.0).exterior)
@@ -210,6 +212,17 @@ def rounded_pass(core: Polygon, radius: float) -> Polygon:
             keep.append(i)
     clean = Polygon(xy[keep]) if len(keep) >= 3 else rounded
     return largest_polygon(clean if clean.is_valid else shapely.make_valid(clean))
+
+
+def within_offset(poly: Polygon, region: Polygon, offset: float) -> Polygon:
+    """A rounded pass's polygon cut back to ``offset`` inside ``region`` where it strays more
+    than :data:`_STRAY_M` closer to the boundary. The closing that rounds its concave corners
+    draws arcs as chords: the vertex where an arc meets a straight piece can sit a sagitta
+    (up to 2.5 cm) off, and tilt the whole straight piece towards the boundary."""
+    if poly.is_empty or not shapely.dwithin(poly.exterior, region.boundary, offset - _STRAY_M):
+        return poly
+    room = region.buffer(-offset, join_style="mitre", mitre_limit=10.0)
+    return largest_polygon(_overlay(shapely.intersection, poly, room))
 
 
 def _swept(line: LineString, width: float) -> Polygon:

@@ -6,6 +6,7 @@ from collections.abc import Sequence
 
 import numpy as np
 import shapely
+import shapely.errors
 from shapely.geometry.base import BaseGeometry
 
 from agriplan.coverage.drivable import sharp_corners
@@ -13,7 +14,13 @@ from agriplan.coverage.types import CoverageMetrics, Segment, SegmentKind
 from agriplan.geo.field import Field
 from agriplan.machine import Machine
 
-__all__ = ["compute_metrics", "count_turns", "robust_union", "swept_area"]
+__all__ = [
+    "compute_metrics",
+    "count_turns",
+    "robust_intersection",
+    "robust_union",
+    "swept_area",
+]
 
 UNION_GRID_M = 1e-6
 """Snap grid of unions, metres: GEOS's floating overlay can drop parts of unions of many
@@ -37,6 +44,15 @@ def swept_area(segments: Sequence[Segment], width_m: float) -> list[BaseGeometry
 def robust_union(geoms: Sequence[BaseGeometry] | np.ndarray) -> BaseGeometry:
     """Union of many polygons, snapped to :data:`UNION_GRID_M`."""
     return shapely.union_all(np.array(list(geoms), dtype=object), grid_size=UNION_GRID_M)
+
+
+def robust_intersection(a: BaseGeometry, b: BaseGeometry) -> BaseGeometry:
+    """``a`` ∩ ``b``; on the snap grid of the unions where floating overlay fails (a union
+    snapped to the grid against an unsnapped polygon)."""
+    try:
+        return a.intersection(b)
+    except shapely.errors.GEOSException:
+        return shapely.intersection(a, b, grid_size=UNION_GRID_M)
 
 
 def _within(geoms: np.ndarray, region: BaseGeometry) -> np.ndarray:
@@ -110,9 +126,7 @@ def compute_metrics(
         )
     covered_geom = robust_union(swept_work) if len(swept_work) else None
     covered = (
-        float(shapely.intersection(covered_geom, workable, grid_size=UNION_GRID_M).area)
-        if covered_geom is not None
-        else 0.0
+        float(robust_intersection(covered_geom, workable).area) if covered_geom is not None else 0.0
     )
     overlap = max(0.0, inside_area - covered)
     swept_all = np.array(swept_area(segments, w), dtype=object)

@@ -20,7 +20,7 @@ from shapely.geometry.polygon import orient
 
 from agriplan.coverage.cells import polygons_of
 from agriplan.coverage.curved import drive_tracks, plan_cost, ring_from
-from agriplan.coverage.headlands import rounded_pass
+from agriplan.coverage.headlands import rounded_pass, within_offset
 from agriplan.coverage.transit import TransitGraph
 from agriplan.coverage.types import CellPlan, Objective, Strategy, TrackRole
 from agriplan.machine import Machine
@@ -48,7 +48,7 @@ def field_rings(region: Polygon, machine: Machine, passes: int) -> list[LineStri
         core = region.buffer(-(offset + r), join_style="mitre", mitre_limit=10.0)
         level = []
         for piece in polygons_of(core, min_area_m2=1e-9):
-            poly = rounded_pass(piece, r) if r > 0 else piece
+            poly = within_offset(rounded_pass(piece, r), region, offset) if r > 0 else piece
             if isinstance(poly, Polygon) and not poly.is_empty and poly.area > w * w:
                 level.append((k, orient(poly, 1.0)))
         if not level:
