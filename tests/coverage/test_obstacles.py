@@ -109,3 +109,43 @@ def test_bypass_rewrites_only_the_passes_that_hit_the_obstacle():
     ring = obstacle.buffer(3.0).difference(obstacle)
     assert ring.difference(swept).area < 0.5 * ring.area
     assert math.isclose(out.segments[0].geometry.length, 200.0)
+
+
+def test_a_pass_with_no_room_for_a_detour_is_cut_round_the_obstacle_and_joined():
+    # the region ends 3 m beside the pass: no side-step fits, so the pass is cut where its
+    # implement would touch the obstacle and the pieces are joined by the transit given
+    machine = Machine(width_m=3.0, turn_radius_m=5.0)
+    line = LineString([(0, 1.5), (200, 1.5)])
+    seg = Segment(SegmentKind.WORK, line, 0.0, 0.0, True, track=0)
+    plan = CellPlan(
+        cell=box(0, 0, 200, 3),
+        headlands=(),
+        tracks=(),
+        segments=(seg,),
+        start=Pose(0, 1.5, 0),
+        end=Pose(200, 1.5, 0),
+        strategy=Strategy.GEOMETRIC,
+        cost=0.0,
+        angle_rad=0.0,
+        headland_passes=0,
+    )
+    obstacle = Point(100, 1.5).buffer(0.5)
+    region = box(0, 0, 200, 3)
+    assert bypass_small_obstacles(plan, [obstacle], machine, region).segments == (seg,)
+
+    def link(a: Pose, b: Pose) -> list[Segment]:
+        # a stand-in transit: straight from a to b, tool off
+        return [Segment(SegmentKind.TRANSIT, LineString([(a.x, a.y), (b.x, b.y)]), 0.0, 0.0, False)]
+
+    out = bypass_small_obstacles(plan, [obstacle], machine, region, link)
+    kinds = [s.kind for s in out.segments]
+    assert kinds == [SegmentKind.WORK, SegmentKind.TRANSIT, SegmentKind.WORK]
+    for a, b in zip(out.segments[:-1], out.segments[1:], strict=True):
+        assert a.geometry.coords[-1] == pytest.approx(b.geometry.coords[0])
+    work = [s for s in out.segments if s.kind is SegmentKind.WORK]
+    for s in work:  # the flat-ended strips keep off the obstacle
+        assert s.geometry.buffer(1.5, cap_style="flat").intersection(obstacle).area == 0.0
+        assert s.track == 0
+    assert out.start == plan.start and out.end == plan.end
+    # only the stretch round the obstacle is lost: about its width plus 1.5 sqrt 2 a side
+    assert 190.0 < sum(s.geometry.length for s in work) < 199.0

@@ -253,6 +253,10 @@ class _Setting:
     tg: TransitGraph
     step: float
 
+    def link(self, a: Pose, b: Pose) -> list[Segment]:
+        """A transit from pose ``a`` to pose ``b``."""
+        return transit_segments(self.tg, a, b, self.machine, self.step)
+
 
 def _straight_route(
     deco: Decomposition,
@@ -340,7 +344,10 @@ def _straight_route(
             skipped += cell.area
         plans.extend(got)
     if small:
-        plans = [obst.bypass_small_obstacles(cp, small, machine, drive_region) for cp in plans]
+        plans = [
+            obst.bypass_small_obstacles(cp, small, machine, drive_region, setting.link)
+            for cp in plans
+        ]
     if not plans:
         raise InfeasiblePlanError(
             f"no cell of this field has room for a track of a {w:g} m implement turning on "
@@ -363,7 +370,9 @@ def _straight_route(
             alt = second_way(cp, machine, options, drive_region, fixed)
             if alt is not None:
                 if small:
-                    alt = obst.bypass_small_obstacles(alt, small, machine, drive_region)
+                    alt = obst.bypass_small_obstacles(
+                        alt, small, machine, drive_region, setting.link
+                    )
                 ways.append((k, safe(alt)))
     entries = np.array([[cp.start.x, cp.start.y] for _, cp in ways])
     exits = np.array([[cp.end.x, cp.end.y] for _, cp in ways])
@@ -544,7 +553,9 @@ def _ringed_route(
         if ring_cp is None:
             return None
         if small:
-            ring_cp = obst.bypass_small_obstacles(ring_cp, small, machine, drive_region)
+            ring_cp = obst.bypass_small_obstacles(
+                ring_cp, small, machine, drive_region, setting.link
+            )
         ring_cp, repaired = repair_manoeuvres(ring_cp, tg, workable, machine, step)
         counts["repaired"] = counts.get("repaired", 0.0) + repaired
         ring_segments = list(ring_cp.segments)
@@ -593,7 +604,9 @@ def _curved_candidate(
     if cp is None:
         return None
     if small:
-        cp = obst.bypass_small_obstacles(cp, small, machine, drive_region)
+        cp = obst.bypass_small_obstacles(
+            cp, small, machine, drive_region, lambda a, b: transit_segments(tg, a, b, machine, step)
+        )
     cp, repaired = repair_manoeuvres(cp, tg, drive_region, machine, step)
     segments = list(cp.segments)
     start = _area_point(options.entry, cp.start, tg)

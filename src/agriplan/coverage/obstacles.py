@@ -13,15 +13,16 @@ Everything is metres and radians, planning CRS.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
 import shapely
+import shapely.ops
 from shapely.geometry import LineString, Polygon
 
-from agriplan.coverage.types import CellPlan, Segment, SegmentKind
-from agriplan.errors import InvalidInputError
+from agriplan.coverage.types import CellPlan, Pose, Segment, SegmentKind
+from agriplan.errors import InvalidInputError, UnreachableError
 from agriplan.machine import Machine
 
 __all__ = [
@@ -149,14 +150,24 @@ def detour_around(line: LineString, obstacle: Polygon, machine: Machine) -> Deto
     return Detour(LineString(world[keep]), shift)
 
 
+Link = Callable[[Pose, Pose], list[Segment]]
+"""Segments that drive from one pose to another keeping clear of the obstacles (a transit)."""
+
+
 def bypass_small_obstacles(
-    plan: CellPlan, obstacles: Sequence[Polygon], machine: Machine, region: Polygon
+    plan: CellPlan,
+    obstacles: Sequence[Polygon],
+    machine: Machine,
+    region: Polygon,
+    link: Link | None = None,
 ) -> CellPlan:
     """Replace every straight work pass the implement would drive into an obstacle by a detour.
 
-    Passes whose detour would leave ``region`` (the drivable area) or overlap another obstacle
-    are left as they are; the caller's safety check then rejects the plan, and the obstacle
-    should be cut out of the cells instead.
+    A pass whose detour would leave ``region`` (the drivable area) or overlap another obstacle,
+    and any other work segment the implement would drive into an obstacle (a headland pass),
+    is cut where it would, and its pieces are joined by ``link`` (the tool off round the
+    obstacle). Without ``link`` such passes are left as they are; the caller's safety check
+    then rejects the plan, and the obstacle should be cut out of the cells instead.
     """
     if not obstacles:
         return plan
@@ -165,35 +176,88 @@ def bypass_small_obstacles(
     allowed = region.buffer(1e-6)
     new: list[Segment] = []
     for seg in plan.segments:
-        if seg.kind is not SegmentKind.WORK or len(seg.geometry.coords) != 2:
-            new.append(seg)
-            continue
-        hits = [k for k, z in enumerate(zones) if seg.geometry.intersects(z)]
+        hits = (
+            [k for k, z in enumerate(zones) if seg.geometry.intersects(z)]
+            if seg.kind is SegmentKind.WORK
+            else []
+        )
         if not hits:
             new.append(seg)
             continue
-        line = seg.geometry
-        p0 = np.asarray(line.coords[0])
-        hits.sort(key=lambda k: float(line.project(obstacles[k].centroid)))
-        pieces: list[np.ndarray] = []
-        start = p0
-        ok = True
-        for k in hits:
-            end = np.asarray(line.coords[-1])
-            d = detour_around(LineString([start, end]), obstacles[k], machine)
-            if d is None or not allowed.covers(d.line.buffer(half - 1e-6, cap_style="flat")):
-                ok = False
-                break
-            xy = np.asarray(d.line.coords)
-            # keep up to the point where the path is back on its line, continue from there
-            back = len(xy) - 2
-            pieces.append(xy[: back + 1] if k != hits[-1] else xy)
-            start = xy[back]
-        if not ok:
+        geom = _detoured(seg.geometry, [obstacles[k] for k in hits], machine, allowed)
+        if geom is not None:
+            new.append(replace(seg, geometry=geom, label="detour"))
+        elif link is not None:
+            new.extend(_cut_around(seg, [obstacles[k] for k in hits], half, link))
+        else:
             new.append(seg)
-            continue
-        coords = np.vstack(pieces)
-        keep = np.concatenate([[True], np.hypot(*np.diff(coords, axis=0).T) > 1e-9])
-        geom = LineString(coords[keep])
-        new.append(replace(seg, geometry=geom, label="detour"))
-    return replace(plan, segments=tuple(new))
+    if not new:
+        return plan
+    return replace(plan, segments=tuple(new), start=new[0].start, end=new[-1].end)
+
+
+def _detoured(
+    line: LineString, obstacles: list[Polygon], machine: Machine, allowed: Polygon
+) -> LineString | None:
+    """The straight pass ``line`` bent past each of ``obstacles`` in turn; None when it is not
+    straight or a detour does not fit in ``allowed``."""
+    if len(line.coords) != 2:
+        return None
+    half = 0.5 * machine.width_m
+    p0 = np.asarray(line.coords[0])
+    obstacles = sorted(obstacles, key=lambda o: float(line.project(o.centroid)))
+    pieces: list[np.ndarray] = []
+    start = p0
+    for k, obstacle in enumerate(obstacles):
+        end = np.asarray(line.coords[-1])
+        d = detour_around(LineString([start, end]), obstacle, machine)
+        if d is None or not allowed.covers(d.line.buffer(half - 1e-6, cap_style="flat")):
+            return None
+        xy = np.asarray(d.line.coords)
+        # keep up to the point where the path is back on its line, continue from there
+        back = len(xy) - 2
+        pieces.append(xy[: back + 1] if k != len(obstacles) - 1 else xy)
+        start = xy[back]
+    coords = np.vstack(pieces)
+    keep = np.concatenate([[True], np.hypot(*np.diff(coords, axis=0).T) > 1e-9])
+    return LineString(coords[keep])
+
+
+_CUT_STEP_M = 0.1
+"""Spacing of the points at which a work segment is tested against the obstacles, metres."""
+
+
+def _cut_around(seg: Segment, obstacles: list[Polygon], half: float, link: Link) -> list[Segment]:
+    """``seg`` without the stretches where its implement (flat ends, so clear by half a width
+    times sqrt 2, plus a sampling step) would touch ``obstacles``, its pieces joined by
+    ``link``."""
+    keep_out = shapely.union_all([o.buffer(half * math.sqrt(2.0) + _CUT_STEP_M) for o in obstacles])
+    line = seg.geometry
+    n = max(2, math.ceil(line.length / _CUT_STEP_M) + 1)
+    at = np.linspace(0.0, line.length, n)
+    pts = shapely.line_interpolate_point(line, at)
+    xy_at = shapely.get_coordinates(pts)
+    clear = ~shapely.contains_xy(keep_out, xy_at[:, 0], xy_at[:, 1])
+    pieces: list[Segment] = []
+    try:
+        for lo, hi in _runs(clear):
+            if at[hi] - at[lo] < _CUT_STEP_M:
+                continue
+            piece = shapely.ops.substring(line, at[lo], at[hi])
+            xy = np.asarray(piece.coords)
+            h0 = math.atan2(*(xy[1] - xy[0])[::-1])
+            h1 = math.atan2(*(xy[-1] - xy[-2])[::-1])
+            if pieces:
+                pieces.extend(link(pieces[-1].end, Pose(xy[0, 0], xy[0, 1], h0)))
+            pieces.append(replace(seg, geometry=piece, start_heading=h0, end_heading=h1))
+    except UnreachableError:
+        return [seg]  # no way round inside the field: left as it is for the safety check
+    return pieces
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """First and last index of each run of True in ``mask``."""
+    edges = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
+    starts = np.nonzero(edges == 1)[0]
+    ends = np.nonzero(edges == -1)[0] - 1
+    return list(zip(starts.tolist(), ends.tolist(), strict=True))
