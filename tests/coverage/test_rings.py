@@ -13,7 +13,6 @@ from shapely.geometry import LinearRing, LineString, Polygon, box
 from agriplan.coverage.cell_plan import plan_cell
 from agriplan.coverage.drivable import sharp_corners
 from agriplan.coverage.multicell import plan_multicell
-from agriplan.coverage.planner import plan_coverage
 from agriplan.coverage.rings import field_rings, inner_area, ring_plan
 from agriplan.coverage.transit import transit_graph
 from agriplan.coverage.types import CoverageOptions, Objective, Segment, SegmentKind
@@ -124,7 +123,7 @@ def test_a_small_part_left_between_the_passes_at_a_neck_is_worked() -> None:
     rings = field_rings(field, FORWARD, 3)
     small = [p for p in inner_area(field, rings, FORWARD) if p.area < (2 * 5.0 + 3.0) ** 2]
     assert len(small) == 1  # at the neck, between the two parts' inner passes
-    plan = plan_coverage(Field(boundary=field), FORWARD)
+    plan = plan_multicell(Field(boundary=field), FORWARD, effort_s=20.0)  # no deadline cut
     assert "rings" in plan.strategy
     worked = shapely.union_all(
         [
@@ -145,7 +144,7 @@ def test_small_parts_the_machine_cannot_drive_into_are_left_out() -> None:
     rings = field_rings(field, FORWARD, 3)
     small = [p for p in inner_area(field, rings, FORWARD) if p.area < (2 * 5.0 + 3.0) ** 2]
     assert len(small) >= 2
-    plan = plan_coverage(Field(boundary=field), FORWARD)
+    plan = plan_multicell(Field(boundary=field), FORWARD, effort_s=20.0)  # no deadline cut
     assert "rings" in plan.strategy
     assert sharp_corners(plan.segments, 5.0) == []
     assert outside_area(plan) < 0.05
@@ -170,7 +169,7 @@ def test_passes_keep_their_offset_next_to_rounded_concave_corners() -> None:
         assert ring.distance(field.exterior) > 1.5 - 0.005
         assert shapely.buffer(ring, 1.5, cap_style="flat").difference(field).area < 1e-3
     pond = shapely.Point(44.74, 190.46).buffer(2.5)
-    plan = plan_coverage(Field(boundary=field, obstacles=(pond,)), FORWARD)
+    plan = plan_multicell(Field(boundary=field, obstacles=(pond,)), FORWARD, effort_s=20.0)
     assert outside_area(plan) < 0.5
 
 
