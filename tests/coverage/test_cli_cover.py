@@ -202,3 +202,23 @@ def test_cover_warns_of_a_part_it_leaves_out(tmp_path) -> None:
     left = int(text.split(" m2 left unplanned")[0].split()[-1])
     assert 1100 <= left <= 1300
     assert "neck narrower than the 3 m implement" in text
+
+
+def test_cover_reproducible_gives_the_same_waypoints_twice(tmp_path) -> None:
+    import geopandas as gpd
+    import shapely
+    from shapely.geometry import box
+
+    # an L-shaped field: planned in cells, where deadlines could cut the fall-backs short
+    path = tmp_path / "l.geojson"
+    shape = shapely.union_all([box(0, 0, 120, 40), box(0, 0, 40, 110)])
+    gpd.GeoDataFrame(
+        {"id": [1]}, geometry=[shapely.affinity.translate(shape, 500_000, 6_000_000)], crs=32632
+    ).to_file(path)
+    csvs = [tmp_path / "a.csv", tmp_path / "b.csv"]
+    for out in csvs:
+        args = ["cover", str(path), "--width", "3", "--turn-radius", "5", "--reproducible"]
+        res = runner.invoke(app, [*args, "--csv", str(out)])
+        assert res.exit_code == 0, res.output
+    assert csvs[0].read_text() == csvs[1].read_text()
+    assert len(csvs[0].read_text().splitlines()) > 100

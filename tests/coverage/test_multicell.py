@@ -285,7 +285,7 @@ def test_curved_route_does_not_win_by_leaving_ground_unworked(shared_data):
 def test_an_exhausted_budget_still_gives_a_complete_safe_plan():
     """With no time for fall-backs every cell is still planned once, and the plan checked."""
     field = Field(box(0, 0, 160, 100), obstacles=(box(60, 35, 90, 60),))
-    plan = plan_multicell(field, MACHINE, effort_s=1e-9)
+    plan = plan_multicell(field, MACHINE, CoverageOptions(effort_s=1e-9))
     assert_safe(plan, field, MACHINE)
     assert plan.metrics.n_cells >= 2
     work = [s.geometry for s in plan.segments if s.kind is SegmentKind.WORK]

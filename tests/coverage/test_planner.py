@@ -306,3 +306,27 @@ def test_an_arm_the_one_cell_plan_leaves_out_is_planned_as_a_cell_of_its_own() -
     )
     # turning round at the dead end is not possible going forward: marked, not hidden
     assert plan.metrics.sharp_corners == len(sharp_corners(plan.segments, 5.0)) >= 1
+
+
+def test_without_deadlines_a_field_gets_the_same_plan_on_every_run(monkeypatch):
+    # a concave field planned in cells; a slow machine is imitated by a clock that runs ten
+    # times as fast, which would cut the fall-backs short if the plan had deadlines
+    import shapely
+
+    from agriplan.coverage import multicell
+
+    field = Field(shapely.union_all([box(0, 0, 60, 60), box(59, 19, 69, 41), box(68, 0, 128, 60)]))
+    machine = Machine(width_m=3.0, turn_radius_m=5.0)
+    options = CoverageOptions(effort_s=None)
+    first = plan_coverage(field, machine, options)
+    real = time.perf_counter
+    monkeypatch.setattr(multicell.time, "perf_counter", lambda: 10.0 * real())
+    again = plan_coverage(field, machine, options)
+    assert [s.geometry.wkb for s in again.segments] == [s.geometry.wkb for s in first.segments]
+    assert again.strategy == first.strategy
+
+
+@pytest.mark.parametrize("effort", [0.0, -1.0, float("nan"), float("inf"), "2"])
+def test_an_effort_that_is_not_a_positive_number_of_seconds_is_refused(effort):
+    with pytest.raises(InvalidInputError, match="effort_s must be a number of seconds > 0"):
+        CoverageOptions(effort_s=effort)  # type: ignore[arg-type]

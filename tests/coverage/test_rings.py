@@ -123,7 +123,7 @@ def test_a_small_part_left_between_the_passes_at_a_neck_is_worked() -> None:
     rings = field_rings(field, FORWARD, 3)
     small = [p for p in inner_area(field, rings, FORWARD) if p.area < (2 * 5.0 + 3.0) ** 2]
     assert len(small) == 1  # at the neck, between the two parts' inner passes
-    plan = plan_multicell(Field(boundary=field), FORWARD, effort_s=20.0)  # no deadline cut
+    plan = plan_multicell(Field(boundary=field), FORWARD, CoverageOptions(effort_s=None))
     assert "rings" in plan.strategy
     worked = shapely.union_all(
         [
@@ -144,7 +144,7 @@ def test_small_parts_the_machine_cannot_drive_into_are_left_out() -> None:
     rings = field_rings(field, FORWARD, 3)
     small = [p for p in inner_area(field, rings, FORWARD) if p.area < (2 * 5.0 + 3.0) ** 2]
     assert len(small) >= 2
-    plan = plan_multicell(Field(boundary=field), FORWARD, effort_s=20.0)  # no deadline cut
+    plan = plan_multicell(Field(boundary=field), FORWARD, CoverageOptions(effort_s=None))
     assert "rings" in plan.strategy
     assert sharp_corners(plan.segments, 5.0) == []
     assert outside_area(plan) < 0.05
@@ -169,7 +169,9 @@ def test_passes_keep_their_offset_next_to_rounded_concave_corners() -> None:
         assert ring.distance(field.exterior) > 1.5 - 0.005
         assert shapely.buffer(ring, 1.5, cap_style="flat").difference(field).area < 1e-3
     pond = shapely.Point(44.74, 190.46).buffer(2.5)
-    plan = plan_multicell(Field(boundary=field, obstacles=(pond,)), FORWARD, effort_s=20.0)
+    plan = plan_multicell(
+        Field(boundary=field, obstacles=(pond,)), FORWARD, CoverageOptions(effort_s=None)
+    )
     assert outside_area(plan) < 0.5
 
 
@@ -208,7 +210,7 @@ def test_a_concave_field_is_planned_inside_passes_round_it_and_covers_more(monke
 
     # an L: cut in two cells, whose own headland rings would round the corners at the cut
     field = Field(box(0, 0, 150, 60).union(box(0, 0, 60, 140)))
-    plan = plan_multicell(field, FORWARD, effort_s=20.0)
+    plan = plan_multicell(field, FORWARD, CoverageOptions(effort_s=None))
     assert "rings" in plan.strategy
     assert covered_ratio(plan) >= 0.985
     assert outside_area(plan) < 0.05
@@ -217,7 +219,7 @@ def test_a_concave_field_is_planned_inside_passes_round_it_and_covers_more(monke
     # the same field with headlands round each cell (and no second way tried) covers less
     monkeypatch.setattr(multicell, "RINGS_SOLIDITY", 0.0)
     monkeypatch.setattr(multicell, "GOOD_CELL_COVERAGE", 0.0)
-    per_cell = plan_multicell(field, FORWARD, effort_s=20.0)
+    per_cell = plan_multicell(field, FORWARD, CoverageOptions(effort_s=None))
     assert "rings" not in per_cell.strategy
     assert covered_ratio(plan) > covered_ratio(per_cell) + 0.002
 

@@ -94,7 +94,7 @@ def _dumbbell() -> tuple[Field, Polygon]:
 def test_a_corridor_is_worked_along_its_length_turning_in_the_fields_it_joins() -> None:
     field, corridor = _dumbbell()
     # time enough for every fall-back (the corridor is cut out of the field by one of them)
-    plan = plan_multicell(field, FORWARD, effort_s=20.0)
+    plan = plan_multicell(field, FORWARD, CoverageOptions(effort_s=None))
     strips = [cp for cp in plan.cell_plans if cp.strategy is Strategy.STRIP]
     assert strips, "the corridor is planned as a strip"
     assert_path_continuous(plan.segments)

@@ -133,6 +133,15 @@ def cover(
             "may reverse (default: a reversing machine works them square).",
         ),
     ] = False,
+    reproducible: Annotated[
+        bool,
+        typer.Option(
+            "--reproducible",
+            help="Plan without deadlines: the same field always gives the same plan (a hard "
+            "field takes a few seconds more). Default: aim at 2 s, so a hard field's plan can "
+            "differ a little from run to run on a loaded machine.",
+        ),
+    ] = False,
     machine_file: MachineFileOpt = None,
     index: IndexOpt = None,
     id_: IdOpt = None,
@@ -155,7 +164,7 @@ def cover(
     from shapely.geometry import Point
 
     from agriplan.coverage import CoverageOptions, plan_coverage
-    from agriplan.coverage.types import ABLine, Objective, WorkKind
+    from agriplan.coverage.types import DEFAULT_EFFORT_S, ABLine, Objective, WorkKind
     from agriplan.errors import InvalidInputError
 
     field = _common.load_field(field_file, index=index, id=id_, where=where)
@@ -199,6 +208,7 @@ def cover(
         exit=to_plan(exit_, "--exit") if exit_ else None,
         allow_outside=allow_outside,
         square_corners=not round_corners,
+        effort_s=None if reproducible else DEFAULT_EFFORT_S,
     )
     plan = plan_coverage(field, machine, options)
     if output is not None:

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from agriplan.coverage.ordering import search_limits
 from agriplan.errors import InvalidInputError, UnreachableError
 
 __all__ = [
@@ -116,6 +117,7 @@ def order_cells(
     to_end: npt.ArrayLike | None = None,
     exact_max_cells: int = DEFAULT_EXACT_MAX_CELLS,
     time_limit_s: float = 0.2,
+    solution_limit: int | None = None,
 ) -> CellOrder:
     """Order the cells and pick one way of working each, at the least total cost.
 
@@ -134,6 +136,9 @@ def order_cells(
         Up to this many cells the dynamic programme gives the optimum; above, OR-Tools.
     time_limit_s : float
         Search time limit of OR-Tools, seconds.
+    solution_limit : int, optional
+        Stop OR-Tools after this many solutions instead of at the time limit (the same order
+        on every run).
 
     Returns
     -------
@@ -164,7 +169,7 @@ def order_cells(
     if len(cells) <= exact_max_cells:
         result = _exact(cl, inner, betw, fs, te, cells)
     else:
-        result = _ortools(cl, inner, betw, fs, te, cells, time_limit_s)
+        result = _ortools(cl, inner, betw, fs, te, cells, time_limit_s, solution_limit)
     if not math.isfinite(result.cost):
         raise UnreachableError(
             "no route joins all the cells: some cells cannot be reached from the others inside "
@@ -234,6 +239,7 @@ def _ortools(
     te: np.ndarray,
     cells: list[int],
     time_limit_s: float,
+    solution_limit: int | None,
 ) -> CellOrder:
     """OR-Tools routing: nodes 0 (start) and 1 (end), options 2.., one disjunction per cell."""
     from ortools.constraint_solver import pywrapcp, routing_enums_pb2
@@ -267,7 +273,7 @@ def _ortools(
     params.local_search_metaheuristic = (
         routing_enums_pb2.LocalSearchMetaheuristic.GUIDED_LOCAL_SEARCH
     )
-    params.time_limit.FromMilliseconds(max(1, int(time_limit_s * 1000)))
+    search_limits(params, time_limit_s, solution_limit)
     solution = routing.SolveWithParameters(params)
     if solution is None:
         return CellOrder((), (), (), math.inf, "ortools")

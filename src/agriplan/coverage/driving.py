@@ -263,7 +263,10 @@ def make_drivable(
 
 def mending_budget(until: float) -> float:
     """Seconds :func:`make_drivable` may take to finish by ``until`` (a
-    :func:`time.perf_counter` time), within :data:`DRIVABLE_MIN_S` and :data:`DRIVABLE_BUDGET_S`."""
+    :func:`time.perf_counter` time), within :data:`DRIVABLE_MIN_S` and :data:`DRIVABLE_BUDGET_S`;
+    unbounded when ``until`` is infinite."""
+    if math.isinf(until):
+        return math.inf  # no deadline: every sharp corner is tried
     return max(DRIVABLE_MIN_S, min(DRIVABLE_BUDGET_S, until - time.perf_counter()))
 
 

@@ -89,7 +89,6 @@ from agriplan.geo.field import Field
 from agriplan.machine import Machine
 
 __all__ = [
-    "DEFAULT_EFFORT_S",
     "DEFAULT_SMALL_OBSTACLE_WIDTHS",
     "MulticellMetrics",
     "UnsafePlanError",
@@ -99,8 +98,6 @@ __all__ = [
 
 DEFAULT_SMALL_OBSTACLE_WIDTHS = 2.0
 """An obstacle at most this many working widths across is bypassed, not cut out of the cells."""
-DEFAULT_EFFORT_S = 2.0
-"""Planning time plan_multicell aims at, seconds (see :data:`FALLBACK_SHARE`)."""
 FALLBACK_SHARE = 0.6
 """Fall-backs (cells re-planned, second ways, fewer sharp corners) start only within this share
 of the planning time aimed at; the mending of sharp corners stops at :data:`MENDING_SHARE` (and
@@ -409,6 +406,7 @@ def _straight_route(
             from_start=from_start,
             to_end=to_end,
             time_limit_s=options.ordering_time_limit_s,
+            solution_limit=options.solution_limit,
         )
     except UnreachableError as err:
         raise InfeasiblePlanError(
@@ -706,7 +704,6 @@ def plan_multicell(
     *,
     small_obstacle_m: float | None = None,
     ways_per_cell: int = 2,
-    effort_s: float = DEFAULT_EFFORT_S,
 ) -> CoveragePlan:
     """Plan the coverage of any field: obstacles, non-convex shapes, many cells, one route.
 
@@ -724,12 +721,12 @@ def plan_multicell(
         being cut out; default ``2 * width``. 0 cuts every obstacle out.
     ways_per_cell : int
         1 or 2: how many ways of working each cell the route chooses from.
-    effort_s : float
-        Planning time aimed at, seconds: fall-backs (re-planning badly covered cells, second
-        ways, plans with fewer sharp corners) start only within its first
-        :data:`FALLBACK_SHARE`, the mending of sharp corners stops at :data:`MENDING_SHARE`
-        (at most :data:`~agriplan.coverage.driving.DRIVABLE_BUDGET_S`); the plan is then
-        completed and checked (a large field may take longer).
+
+    The planning time aimed at is ``options.effort_s``: fall-backs (re-planning badly covered
+    cells, second ways, plans with fewer sharp corners) start only within its first
+    :data:`FALLBACK_SHARE`, the mending of sharp corners stops at :data:`MENDING_SHARE` (at
+    most :data:`~agriplan.coverage.driving.DRIVABLE_BUDGET_S`); the plan is then completed and
+    checked (a large field may take longer). With ``effort_s`` None nothing stops early.
 
     Returns
     -------
@@ -758,8 +755,7 @@ def plan_multicell(
     options = _validate(field, machine, options)
     if ways_per_cell not in (1, 2):
         raise InvalidInputError(f"ways_per_cell must be 1 or 2, got {ways_per_cell!r}")
-    if not (isinstance(effort_s, int | float) and effort_s > 0):
-        raise InvalidInputError(f"effort_s must be a number of seconds > 0, got {effort_s!r}")
+    effort_s = math.inf if options.effort_s is None else options.effort_s
     w, r = machine.width_m, machine.turn_radius_m
     small_limit = (
         DEFAULT_SMALL_OBSTACLE_WIDTHS * w if small_obstacle_m is None else small_obstacle_m

@@ -18,6 +18,7 @@ import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numba
 import numpy as np
@@ -217,10 +218,24 @@ def solve_geometric(problem: OrderProblem) -> Order:
     return best
 
 
+def search_limits(params: Any, time_limit_s: float, solution_limit: int | None) -> None:
+    """Stop an OR-Tools routing search after ``time_limit_s`` seconds or, when
+    ``solution_limit`` is given, after that many solutions (a time limit depends on the
+    machine's speed and load; a solution count does not)."""
+    if solution_limit is None:
+        params.time_limit.FromMilliseconds(max(1, int(time_limit_s * 1000)))
+    else:
+        params.solution_limit = solution_limit
+
+
 def solve_ortools(
-    problem: OrderProblem, time_limit_s: float, initial: Sequence[int] | None = None
+    problem: OrderProblem,
+    time_limit_s: float,
+    initial: Sequence[int] | None = None,
+    solution_limit: int | None = None,
 ) -> Order:
-    """OR-Tools routing over track end points with a time limit (seconds).
+    """OR-Tools routing over track end points with a time limit (seconds), or with a limit
+    on the number of solutions instead (the same order on every run).
 
     Each track is a pair of nodes joined at no cost while every other move costs a large
     constant more, so that a best route drives each track in one go; the track sequence found
@@ -262,7 +277,7 @@ def solve_ortools(
     params.local_search_metaheuristic = (
         routing_enums_pb2.LocalSearchMetaheuristic.GUIDED_LOCAL_SEARCH
     )
-    params.time_limit.FromMilliseconds(max(1, int(time_limit_s * 1000)))
+    search_limits(params, time_limit_s, solution_limit)
     solution = None
     if initial:
         route: list[int] = []
@@ -290,7 +305,11 @@ def solve_ortools(
 
 
 def solve_best(
-    problem: OrderProblem, *, exact_max_tracks: int, time_limit_s: float
+    problem: OrderProblem,
+    *,
+    exact_max_tracks: int,
+    time_limit_s: float,
+    solution_limit: int | None = None,
 ) -> tuple[Order, dict[str, float]]:
     """Run the exact (small) or OR-Tools (large) search and the geometric strategy.
 
@@ -303,7 +322,9 @@ def solve_best(
     if n <= exact_max_tracks:
         other = solve_exact(problem)
     else:
-        other = solve_ortools(problem, time_limit_s, initial=geo.nodes)
+        other = solve_ortools(
+            problem, time_limit_s, initial=geo.nodes, solution_limit=solution_limit
+        )
     costs[other.strategy.value] = other.cost
     best = other if other.cost < geo.cost - 1e-9 else geo
     plain = solve_boustrophedon(problem)

@@ -142,7 +142,7 @@ def plan_coverage(
         from agriplan.coverage.multicell import plan_multicell
 
         try:
-            plan = plan_multicell(field, machine, options, effort_s=_effort_left(elapsed))
+            plan = plan_multicell(field, machine, _effort_left(options, elapsed))
         except InfeasiblePlanError as err:
             _refuse_outside(field, machine, metrics.outside_area_m2, cp.headland_passes, err)
         return _timed_from(plan, t0)
@@ -175,18 +175,19 @@ def _planned_in_cells(
     from agriplan.coverage.multicell import plan_multicell
 
     try:
-        plan = plan_multicell(field, machine, options, effort_s=_effort_left(elapsed))
+        plan = plan_multicell(field, machine, _effort_left(options, elapsed))
     except AgriplanError:
         return None
     return plan if plan.metrics.coverage_ratio > coverage + COVERAGE_GAIN else None
 
 
-def _effort_left(elapsed: float) -> float:
-    """Planning time aimed at for the multi-cell planner after ``elapsed`` seconds of the
-    one-cell planner (at least half the default)."""
-    from agriplan.coverage.multicell import DEFAULT_EFFORT_S
-
-    return max(0.5 * DEFAULT_EFFORT_S, DEFAULT_EFFORT_S - elapsed)
+def _effort_left(options: CoverageOptions, elapsed: float) -> CoverageOptions:
+    """``options`` with the planning time aimed at for the multi-cell planner after ``elapsed``
+    seconds of the one-cell planner (at least half of it; no deadline stays none)."""
+    if options.effort_s is None:
+        return options
+    left = max(0.5 * options.effort_s, options.effort_s - elapsed)
+    return replace(options, effort_s=left)
 
 
 def _timed_from(plan: CoveragePlan, t0: float) -> CoveragePlan:

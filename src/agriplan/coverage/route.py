@@ -580,6 +580,7 @@ def build_route(
                 problem,
                 exact_max_tracks=options.exact_max_tracks,
                 time_limit_s=options.ordering_time_limit_s,
+                solution_limit=options.solution_limit,
             )
         else:
             order = forced_order(problem, options)
@@ -644,4 +645,6 @@ def forced_order(problem: OrderProblem, options: CoverageOptions) -> Order:
                 "use ordering=None or ortools"
             )
         return solve_exact(problem)
-    return solve_ortools(problem, options.ordering_time_limit_s)
+    return solve_ortools(
+        problem, options.ordering_time_limit_s, solution_limit=options.solution_limit
+    )

@@ -22,7 +22,9 @@ if TYPE_CHECKING:
     from agriplan.machine import Machine
 
 __all__ = [
+    "DEFAULT_EFFORT_S",
     "EDGE_TYPES",
+    "REPRODUCIBLE_SOLUTIONS",
     "ABLine",
     "CellPlan",
     "CoverageMetrics",
@@ -165,6 +167,12 @@ class ABLine:
         return cls(float(a[0]), float(a[1]), math.atan2(dy, dx))
 
 
+DEFAULT_EFFORT_S = 2.0
+"""Planning time a field planned in cells aims at by default, seconds."""
+REPRODUCIBLE_SOLUTIONS = 50
+"""Solutions after which an OR-Tools search stops when the plan has no deadlines."""
+
+
 @dataclass(frozen=True)
 class CoverageOptions:
     """Options of the coverage planner (all SI: metres, radians, seconds).
@@ -224,6 +232,13 @@ class CoverageOptions:
         A machine that may reverse works the headland corners square (straight into the
         corner, reverse, round the corner with the tool lifted, reverse down the next side)
         instead of rounding them with the turning radius; ignored for forward-only machines.
+    effort_s : float or None
+        Planning time aimed at on a field planned in cells, seconds: its fall-backs and the
+        mending of sharp corners stop in time for it (a large field may take longer), so the
+        plan of a hard field can differ a little from run to run on a loaded machine. None
+        plans without deadlines: every fall-back runs, the OR-Tools searches stop after a set
+        number of solutions instead of a time, and a field gets the same plan on every run
+        (slower on hard fields).
     """
 
     headland_passes: int | None = None
@@ -245,6 +260,13 @@ class CoverageOptions:
     allow_outside: bool = False
     overlap_weight: float = 2.0
     square_corners: bool = True
+    effort_s: float | None = DEFAULT_EFFORT_S
+
+    @property
+    def solution_limit(self) -> int | None:
+        """Solutions after which the OR-Tools searches stop: None (they stop at their time
+        limit) unless the plan has no deadlines (``effort_s`` None)."""
+        return REPRODUCIBLE_SOLUTIONS if self.effort_s is None else None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "work", parse_enum(WorkKind, self.work, "work kind"))
@@ -291,6 +313,15 @@ class CoverageOptions:
                     f"{name} must be a point (x, y) or a polygon, got {value!r}"
                 ) from None
             object.__setattr__(self, name, (x, y))
+        if self.effort_s is not None and not (
+            isinstance(self.effort_s, int | float)
+            and math.isfinite(self.effort_s)
+            and self.effort_s > 0
+        ):
+            raise InvalidInputError(
+                f"effort_s must be a number of seconds > 0, or None to plan without deadlines, "
+                f"got {self.effort_s!r}"
+            )
         if not (math.isfinite(self.ordering_time_limit_s) and self.ordering_time_limit_s > 0):
             raise InvalidInputError(
                 f"ordering_time_limit_s must be > 0 seconds, got {self.ordering_time_limit_s!r}"
