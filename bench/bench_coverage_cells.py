@@ -19,7 +19,8 @@ evenly over the parcel areas, each group in proportion to its size, at least thr
 run under about three minutes; ``--all`` plans every parcel.
 
 Run: ``.venv/bin/python bench/bench_coverage_cells.py [--all | --sample N] [--limit N]
-[--repeats K] [--workers W] [--planner coverage|multicell] [--reverse]``.
+[--repeats K] [--workers W] [--planner coverage|multicell] [--reverse] [--reproducible]``
+(``--reproducible`` plans without deadlines: the same figures on every run).
 Skips (exit 0) when ``../shared/data`` is absent.
 """
 
@@ -83,12 +84,15 @@ def _stratified(parcels: list, n: int) -> list:
     return sorted(out, key=lambda p: (p[0], p[1]))
 
 
-def _plan_one(args: tuple[str, int, str, object, object, int, str, bool]) -> dict[str, object]:
-    name, idx, group, poly, crs, repeats, planner, reverse = args
+def _plan_one(
+    args: tuple[str, int, str, object, object, int, str, bool, bool],
+) -> dict[str, object]:
+    name, idx, group, poly, crs, repeats, planner, reverse, reproducible = args
     from shapely.geometry import Polygon
 
     from agriplan.coverage.multicell import plan_multicell
     from agriplan.coverage.planner import plan_coverage
+    from agriplan.coverage.types import CoverageOptions
     from agriplan.errors import InfeasiblePlanError
     from agriplan.geo.field import Field
     from agriplan.machine import Machine
@@ -100,12 +104,15 @@ def _plan_one(args: tuple[str, int, str, object, object, int, str, bool]) -> dic
         name=f"{name}:{idx}",
     )
     machine = Machine(width_m=WIDTH_M, turn_radius_m=RADIUS_M, can_reverse=reverse)
+    options = CoverageOptions(effort_s=None) if reproducible else CoverageOptions()
     rec: dict[str, object] = {"name": f"{name}:{idx}", "group": group, "ha": field.area_ha}
     times = []
     try:
         for _ in range(repeats):
             t0 = time.perf_counter()
-            plan = (plan_coverage if planner == "coverage" else plan_multicell)(field, machine)
+            plan = (plan_coverage if planner == "coverage" else plan_multicell)(
+                field, machine, options
+            )
             times.append(time.perf_counter() - t0)
     except InfeasiblePlanError as err:
         unsafe = type(err).__name__ == "UnsafePlanError"
@@ -156,6 +163,11 @@ def main() -> int:
         action="store_true",
         help="a machine that may reverse (headland corners worked square); default forward only",
     )
+    parser.add_argument(
+        "--reproducible",
+        action="store_true",
+        help="plan without deadlines (effort_s=None): the same figures on every run, slower",
+    )
     args = parser.parse_args()
     if not LPIS.is_dir():
         print(f"skipped: {LPIS} is absent (the shared data is not beside this clone)")
@@ -170,9 +182,12 @@ def main() -> int:
         f"{len(parcels)} of {total} parcels >= {MIN_AREA_M2 / 1e4:g} ha, width {WIDTH_M:g} m, "
         f"R {RADIUS_M:g} m, {args.workers} workers, {args.repeats} timed run(s) each, "
         f"planner {args.planner}, {'may reverse' if args.reverse else 'forward only'}"
+        + (", no deadlines (reproducible)" if args.reproducible else "")
     )
     t0 = time.perf_counter()
-    jobs = [(*p, max(1, args.repeats), args.planner, args.reverse) for p in parcels]
+    jobs = [
+        (*p, max(1, args.repeats), args.planner, args.reverse, args.reproducible) for p in parcels
+    ]
     with ProcessPoolExecutor(max_workers=max(1, args.workers)) as pool:
         records = list(pool.map(_plan_one, jobs))
     wall = time.perf_counter() - t0
