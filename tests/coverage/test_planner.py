@@ -58,9 +58,9 @@ def _sliver(poly: Polygon) -> bool:
 
 @pytest.mark.xfail(
     strict=True,
-    reason="known limitation: on a tapering strip the inner headland passes stop short of the "
-    "narrow end and the W-area keeps only its largest piece, so a strip between passes is "
-    "left unworked (coverage 0.75)",
+    reason="known limitation: a strip 450 m long tapering from 29 to 14 m is worked along its "
+    "length, and at its narrow end (little wider than a forward turn, 2R + w = 13 m) the "
+    "turns leave about 250 m2 unworked (coverage 0.973)",
 )
 def test_tapering_sliver_is_covered() -> None:
     poly = _convex(902, 0.0)  # 450 m long, 14-29 m wide
