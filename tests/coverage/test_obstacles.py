@@ -78,24 +78,29 @@ def test_split_by_size_uses_the_larger_side():
         split_by_size([pylon], -1.0)
 
 
+def _plan_of(cell, segments) -> CellPlan:
+    """A cell plan made of ``segments`` alone."""
+    return CellPlan(
+        cell=cell,
+        headlands=(),
+        tracks=(),
+        segments=tuple(segments),
+        start=segments[0].start,
+        end=segments[-1].end,
+        strategy=Strategy.GEOMETRIC,
+        cost=0.0,
+        angle_rad=0.0,
+        headland_passes=0,
+    )
+
+
 def test_bypass_rewrites_only_the_passes_that_hit_the_obstacle():
     machine = Machine(width_m=3.0, turn_radius_m=5.0)
     lines = [LineString([(0, y), (200, y)]) for y in (1.5, 4.5, 7.5, 10.5)]
     segs = tuple(
         Segment(SegmentKind.WORK, ln, 0.0, 0.0, True, track=i) for i, ln in enumerate(lines)
     )
-    plan = CellPlan(
-        cell=box(0, 0, 200, 12),
-        headlands=(),
-        tracks=(),
-        segments=segs,
-        start=Pose(0, 1.5, 0),
-        end=Pose(200, 10.5, 0),
-        strategy=Strategy.GEOMETRIC,
-        cost=0.0,
-        angle_rad=0.0,
-        headland_passes=0,
-    )
+    plan = _plan_of(box(0, 0, 200, 12), segs)
     obstacle = Point(100, 6.0).buffer(0.8)
     out = bypass_small_obstacles(plan, [obstacle], machine, box(-50, -50, 250, 60))
     changed = [s.track for s in out.segments if s.label == "detour"]
@@ -117,18 +122,7 @@ def test_a_pass_with_no_room_for_a_detour_is_cut_round_the_obstacle_and_joined()
     machine = Machine(width_m=3.0, turn_radius_m=5.0)
     line = LineString([(0, 1.5), (200, 1.5)])
     seg = Segment(SegmentKind.WORK, line, 0.0, 0.0, True, track=0)
-    plan = CellPlan(
-        cell=box(0, 0, 200, 3),
-        headlands=(),
-        tracks=(),
-        segments=(seg,),
-        start=Pose(0, 1.5, 0),
-        end=Pose(200, 1.5, 0),
-        strategy=Strategy.GEOMETRIC,
-        cost=0.0,
-        angle_rad=0.0,
-        headland_passes=0,
-    )
+    plan = _plan_of(box(0, 0, 200, 3), (seg,))
     obstacle = Point(100, 1.5).buffer(0.5)
     region = box(0, 0, 200, 3)
     assert bypass_small_obstacles(plan, [obstacle], machine, region).segments == (seg,)
