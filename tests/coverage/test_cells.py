@@ -211,3 +211,29 @@ def test_decompose_rejects_multi_part_areas():
     two = MultiPolygon([box(0, 0, 10, 10), box(20, 0, 30, 10)])
     with pytest.raises(InvalidFieldError, match="one polygon"):
         decompose(two, width_m=3.0)
+
+
+def test_a_long_thin_tail_of_a_cell_goes_to_the_neighbour_whose_tracks_run_along_it() -> None:
+    # the left cell's 4 m wide tail runs 40 m up beside the right cell, whose tracks run north:
+    # the left cell's headland passes could not enter it, the right cell's first track can
+    from agriplan.coverage.cells import _hand_over_thin
+
+    left = shapely.union_all([box(0, 0, 50, 60), box(50, 0, 54, 100)])
+    right = box(54, 0, 100, 100)
+    cells = _hand_over_thin([left, right], [math.pi / 2, math.pi / 2], 3.0, 12.0)
+    fillet = (1.0 - math.pi / 4.0) * 3.0**2  # the opening rounds the tail's foot by a width
+    assert cells[0].symmetric_difference(box(0, 0, 54, 60)).area < fillet
+    assert (
+        cells[1].symmetric_difference(shapely.union_all([right, box(50, 60, 54, 100)])).area
+        < fillet
+    )
+    assert cells[0].area + cells[1].area == pytest.approx(left.area + right.area)
+    # a short tail (20 m, five times its width) stays: the cell's own passes work most of it
+    left = shapely.union_all([box(0, 0, 50, 60), box(50, 0, 54, 80)])
+    cells = _hand_over_thin([left, right], [math.pi / 2, math.pi / 2], 3.0, 12.0)
+    assert cells[0].equals(left) and cells[1].equals(right)
+    # nor does a tail go to a neighbour whose tracks would cross it in two pieces
+    across = box(54, 0, 100, 100).difference(box(54, 30, 80, 70))
+    left = shapely.union_all([box(0, 0, 50, 60), box(50, 0, 54, 100)])
+    cells = _hand_over_thin([left, across], [0.0, 0.0], 3.0, 12.0)
+    assert cells[0].equals(left)

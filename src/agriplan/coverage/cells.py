@@ -536,6 +536,52 @@ def _absorb_small(
     return cells, angles
 
 
+def _hand_over_thin(
+    cells: list[Polygon], angles: list[float | None], width_m: float, min_area_m2: float
+) -> list[Polygon]:
+    """Hand each long tail of a cell (a part narrower than two working widths and at least
+    :data:`TAIL_ELONGATION` times as long, which the cell's headland passes, rounding their
+    corners, cannot enter) to the neighbour that shares the most of its border, where that
+    neighbour's direction still crosses the union in one piece. A cell that is mostly such a
+    strip stays as it is (it is worked along its length)."""
+    for k in range(len(cells)):
+        opened = cells[k].buffer(-width_m).buffer(width_m).intersection(cells[k])
+        core = max(polygons_of(opened, min_area_m2=1e-9), key=lambda p: p.area, default=None)
+        if core is None or core.area < 0.5 * cells[k].area:
+            continue
+        tails = polygons_of(cells[k].difference(core), min_area_m2=min_area_m2)
+        for tail in (t for t in tails if _elongation(t) >= TAIL_ELONGATION):
+            others = [m for m in range(len(cells)) if m != k]
+            shared = _shared_border(tail, [cells[m] for m in others])
+            if not shared:
+                continue
+            m = others[max(shared, key=lambda j: shared[j])]
+            union = polygons_of(shapely.union_all([cells[m], tail]), min_area_m2=1e-9)
+            rest = polygons_of(cells[k].difference(tail), min_area_m2=1e-9)
+            a = angles[m]
+            if (
+                len(union) == 1
+                and not union[0].interiors
+                and len(rest) == 1
+                and a is not None
+                and crosses_in_one_piece(union[0], a, tolerance_m=0.5 * width_m)
+            ):
+                cells[m], cells[k] = union[0], rest[0]
+    return cells
+
+
+TAIL_ELONGATION = 10.0
+"""A thin part of a cell is handed to a neighbour only when it is at least this many times as
+long as it is wide (a short one is mostly worked by the cell's own headland passes)."""
+
+
+def _elongation(part: Polygon) -> float:
+    """Length over width of ``part``'s minimum rotated rectangle."""
+    xy = np.asarray(part.minimum_rotated_rectangle.exterior.coords)
+    sides = np.hypot(*np.diff(xy[:3], axis=0).T)
+    return float(sides.max() / max(sides.min(), 1e-9)) if len(sides) == 2 else 0.0
+
+
 def _estimate_cost(
     cells: tuple[Polygon, ...],
     width_m: float,
@@ -751,5 +797,7 @@ def _finish(
             a = _one_piece_angle(cell, candidate_angles(cell), DEFAULT_SIMPLIFY_M)
         out_angles.append(a)
     merged_angles = tuple(out_angles)
+    if len(final) > 1:
+        final = tuple(_hand_over_thin(list(final), list(merged_angles), width_m, min_area))
     cost = _estimate_cost(final, width_m, turn_radius_m, merged_angles)
     return Decomposition(final, tuple(merged_angles), _cuts_between(final), method, cost)
