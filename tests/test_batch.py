@@ -129,3 +129,20 @@ def test_cli_reverse_plans_a_reversing_machine(register_file):
     for f, r in zip(forward, reverse, strict=True):
         assert r["coverage_ratio"] > f["coverage_ratio"]
         assert r["coverage_ratio"] > 0.999
+
+
+def test_cli_reproducible_plans_without_deadlines(register_file, monkeypatch):
+    import agriplan.coverage as coverage
+
+    seen = []
+    original = coverage.plan_coverage
+
+    def spy(field, machine, options=None):
+        seen.append(options)
+        return original(field, machine, options)
+
+    monkeypatch.setattr(coverage, "plan_coverage", spy)
+    result = _batch_cover(register_file, "--reproducible", "--json")
+    assert result.exit_code == 0, result.output
+    assert [r["status"] for r in json.loads(result.stdout)] == ["planned", "planned"]
+    assert len(seen) == 2 and all(o is not None and o.effort_s is None for o in seen)

@@ -194,6 +194,15 @@ ReverseOpt = Annotated[
     bool | None,
     typer.Option("--reverse/--no-reverse", help="Whether the machine may drive backwards."),
 ]
+ReproducibleOpt = Annotated[
+    bool,
+    typer.Option(
+        "--reproducible",
+        help="Plan without deadlines: the same field always gives the same plan (a hard "
+        "field takes a few seconds more). Default: aim at 2 s, so a hard field's plan can "
+        "differ a little from run to run on a loaded machine.",
+    ),
+]
 EnergyOpt = Annotated[
     str | None,
     typer.Option("--energy", metavar="WH_PER_M", help="Energy used per metre driven, Wh/m."),

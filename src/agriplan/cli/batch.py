@@ -29,6 +29,7 @@ def cover_all(
     turn_radius: TurnRadiusOpt = None,
     machine_file: MachineFileOpt = None,
     reverse: _common.ReverseOpt = None,
+    reproducible: _common.ReproducibleOpt = False,
     where: WhereOpt = None,
     min_area: Annotated[
         float,
@@ -67,6 +68,7 @@ def cover_all(
     from rich.progress import Progress
 
     from agriplan.batch import PlanStatus, plan_many, write_rows_csv
+    from agriplan.coverage import CoverageOptions
     from agriplan.errors import InvalidInputError
     from agriplan.geo.read import select_fields
 
@@ -85,7 +87,11 @@ def cover_all(
     with Progress(console=_common.err_console, transient=True) as progress:
         task = progress.add_task("planning", total=len(chosen))
         rows = plan_many(
-            chosen, machine, workers=workers, on_row=lambda _row: progress.advance(task)
+            chosen,
+            machine,
+            CoverageOptions(effort_s=None) if reproducible else None,
+            workers=workers,
+            on_row=lambda _row: progress.advance(task),
         )
     if output is not None:
         write_rows_csv(rows, output)

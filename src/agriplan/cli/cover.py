@@ -133,15 +133,7 @@ def cover(
             "may reverse (default: a reversing machine works them square).",
         ),
     ] = False,
-    reproducible: Annotated[
-        bool,
-        typer.Option(
-            "--reproducible",
-            help="Plan without deadlines: the same field always gives the same plan (a hard "
-            "field takes a few seconds more). Default: aim at 2 s, so a hard field's plan can "
-            "differ a little from run to run on a loaded machine.",
-        ),
-    ] = False,
+    reproducible: _common.ReproducibleOpt = False,
     machine_file: MachineFileOpt = None,
     index: IndexOpt = None,
     id_: IdOpt = None,
