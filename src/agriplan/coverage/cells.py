@@ -575,10 +575,15 @@ TAIL_ELONGATION = 10.0
 long as it is wide (a short one is mostly worked by the cell's own headland passes)."""
 
 
+def _rectangle_sides(polygon: Polygon) -> np.ndarray:
+    """The two side lengths of ``polygon``'s minimum rotated rectangle (fewer if degenerate)."""
+    xy = np.asarray(polygon.minimum_rotated_rectangle.exterior.coords)
+    return np.hypot(*np.diff(xy[:3], axis=0).T)
+
+
 def _elongation(part: Polygon) -> float:
     """Length over width of ``part``'s minimum rotated rectangle."""
-    xy = np.asarray(part.minimum_rotated_rectangle.exterior.coords)
-    sides = np.hypot(*np.diff(xy[:3], axis=0).T)
+    sides = _rectangle_sides(part)
     return float(sides.max() / max(sides.min(), 1e-9)) if len(sides) == 2 else 0.0
 
 
@@ -598,9 +603,7 @@ def _estimate_cost(
     for k, c in enumerate(cells):
         angle = angles[k] if angles is not None else None
         if angle is None:
-            rect = c.minimum_rotated_rectangle
-            xy = np.asarray(rect.exterior.coords)
-            sides = np.hypot(*np.diff(xy[:3], axis=0).T)
+            sides = _rectangle_sides(c)
             across = float(min(sides)) if len(sides) else 0.0
         else:
             xy = np.asarray(c.exterior.coords)[:, :2]

@@ -278,9 +278,9 @@ def _straight_route(
     # about half of a cell's planning), so that the plan comes out about on time ...
     plain = replace(options, ordering=Strategy.BOUSTROPHEDON)
     per_cell: list[list[CellPlan]] = []
-    extra = [_within_any(cell, optional) for cell in deco.cells]
-    for cell, angle, spare in zip(deco.cells, deco.angles, extra, strict=True):
-        if spare:
+    spare = [_within_any(cell, optional) for cell in deco.cells]
+    for cell, angle, is_spare in zip(deco.cells, deco.angles, spare, strict=True):
+        if is_spare:
             per_cell.append([])  # planned last, in the time left
             continue
         late = options.ordering is None and time.perf_counter() > deadline
@@ -299,7 +299,7 @@ def _straight_route(
     # ... then the budget goes to the fall-backs of the cells leaving the most area unworked
     short = []
     for k, (cell, got) in enumerate(zip(deco.cells, per_cell, strict=True)):
-        if len(got) == 1 and not extra[k]:
+        if len(got) == 1 and not spare[k]:
             missing = cell.area - covered_area(got, cell, w)
             if missing > (1.0 - GOOD_CELL_COVERAGE) * cell.area:
                 short.append((missing, k))
@@ -318,7 +318,7 @@ def _straight_route(
             tg=tg,
         )
     for k, (cell, got) in enumerate(zip(deco.cells, per_cell, strict=True)):
-        if len(got) == 1 and not extra[k] and time.perf_counter() < deadline:
+        if len(got) == 1 and not spare[k] and time.perf_counter() < deadline:
             per_cell[k] = [
                 fewest_sharp(
                     cell,
@@ -334,10 +334,10 @@ def _straight_route(
                 )
             ]
     for k, (cell, angle) in enumerate(zip(deco.cells, deco.angles, strict=True)):
-        if extra[k] and time.perf_counter() < deadline:
+        if spare[k] and time.perf_counter() < deadline:
             per_cell[k] = _spare_plan(cell, angle, setting)
-    for cell, got, spare in zip(deco.cells, per_cell, extra, strict=True):
-        if not got and not spare:
+    for cell, got, is_spare in zip(deco.cells, per_cell, spare, strict=True):
+        if not got and not is_spare:
             skipped += cell.area
         plans.extend(got)
     if small:
