@@ -146,3 +146,21 @@ def test_cli_reproducible_plans_without_deadlines(register_file, monkeypatch):
     assert result.exit_code == 0, result.output
     assert [r["status"] for r in json.loads(result.stdout)] == ["planned", "planned"]
     assert len(seen) == 2 and all(o is not None and o.effort_s is None for o in seen)
+
+
+def test_cli_end_overlap_reaches_every_plan(register_file, monkeypatch):
+    import agriplan.coverage as coverage
+
+    seen = []
+    original = coverage.plan_coverage
+
+    def spy(field, machine, options=None):
+        seen.append(options)
+        return original(field, machine, options)
+
+    monkeypatch.setattr(coverage, "plan_coverage", spy)
+    result = _batch_cover(register_file, "--end-overlap", "0.5", "--json")
+    assert result.exit_code == 0, result.output
+    assert [r["status"] for r in json.loads(result.stdout)] == ["planned", "planned"]
+    assert [o.end_overlap for o in seen] == [0.5, 0.5]
+    assert all(o.effort_s is not None for o in seen)

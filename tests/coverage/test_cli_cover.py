@@ -222,3 +222,30 @@ def test_cover_reproducible_gives_the_same_waypoints_twice(tmp_path) -> None:
         assert res.exit_code == 0, res.output
     assert csvs[0].read_text() == csvs[1].read_text()
     assert len(csvs[0].read_text().splitlines()) > 100
+
+
+def test_cover_end_overlap_lowers_the_overlap(tmp_path) -> None:
+    import geopandas as gpd
+    from shapely import affinity
+    from shapely.geometry import Polygon
+
+    # a parallelogram: every track ends obliquely on the headland
+    path = tmp_path / "lean.geojson"
+    shape = affinity.translate(Polygon([(0, 0), (150, 0), (185, 60), (35, 60)]), 500_000, 6e6)
+    gpd.GeoDataFrame({"id": [1]}, geometry=[shape], crs=32632).to_file(path)
+    args = ["cover", str(path), "--width", "3", "--turn-radius", "5", "--angle", "0", "--json"]
+    full = runner.invoke(app, args)
+    half = runner.invoke(app, [*args, "--end-overlap", "0.5"])
+    assert full.exit_code == 0 and half.exit_code == 0, full.output + half.output
+    a, b = json.loads(full.stdout), json.loads(half.stdout)
+    assert b["overlap_area_m2"] < 0.5 * a["overlap_area_m2"]
+    assert a["coverage_ratio"] - 0.01 < b["coverage_ratio"] < a["coverage_ratio"]
+
+
+@pytest.mark.parametrize("share", ["1.5", "-0.2"])
+def test_cover_end_overlap_outside_zero_to_one_is_one_clear_line(field_file, share) -> None:
+    args = ["cover", str(field_file), "--width", "3", "--turn-radius", "5"]
+    res = runner.invoke(app, [*args, "--end-overlap", share])
+    assert res.exit_code != 0
+    assert "--end-overlap must be a share between 0 and 1" in res.output
+    assert "Traceback" not in res.output

@@ -19,7 +19,13 @@ from agriplan.errors import InfeasiblePlanError, InvalidFieldError, InvalidInput
 from agriplan.geo.field import Field
 from agriplan.machine import Machine
 
-from .checks import assert_covers, assert_curvature, assert_path_continuous, assert_tracks_once
+from .checks import (
+    assert_covers,
+    assert_curvature,
+    assert_path_continuous,
+    assert_tracks_once,
+    outside_area,
+)
 
 MACHINE = Machine(width_m=3.0, turn_radius_m=5.0)
 
@@ -330,3 +336,48 @@ def test_without_deadlines_a_field_gets_the_same_plan_on_every_run(monkeypatch):
 def test_an_effort_that_is_not_a_positive_number_of_seconds_is_refused(effort):
     with pytest.raises(InvalidInputError, match="effort_s must be a number of seconds > 0"):
         CoverageOptions(effort_s=effort)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("share", [-0.1, 1.5, float("nan"), "1", True])
+def test_an_end_overlap_outside_zero_to_one_is_refused(share):
+    with pytest.raises(InvalidInputError, match="end_overlap must be a share between 0 and 1"):
+        CoverageOptions(end_overlap=share)  # type: ignore[arg-type]
+
+
+def test_less_end_overlap_ends_tracks_nearer_and_stays_safe():
+    # ends leaning tan = 35/60 from the tracks' normal: every track crosses them obliquely
+    field = Field(Polygon([(0, 0), (150, 0), (185, 60), (35, 60)]))
+    machine = Machine(width_m=3.0, turn_radius_m=5.0)
+    t = 35.0 / 60.0
+    shift = 9.0 * math.hypot(1.0, t)  # three passes: the W-area's ends lie 9 m inside
+    plans = {
+        share: plan_coverage(
+            field, machine, CoverageOptions(end_overlap=share, angle_rad=0.0, headland_passes=3)
+        )
+        for share in (1.0, 0.5)
+    }
+
+    def ends(plan):
+        out = {}
+        for track in plan.tracks:
+            if track.role is TrackRole.WORKING:
+                (x0, y0), (x1, _) = track.line.coords[0], track.line.coords[-1]
+                out[round(y0, 6)] = (min(x0, x1), max(x0, x1))
+        return out
+
+    full, half = ends(plans[1.0]), ends(plans[0.5])
+    assert full.keys() == half.keys()
+    straight = 0
+    for y, (a, b) in full.items():
+        assert a - 1e-9 <= half[y][0] < half[y][1] <= b + 1e-9
+        if not 20.0 <= y <= 40.0:
+            continue  # the ends of the outer tracks meet the W-area's rounded corners
+        if b == pytest.approx(150.0 + t * (y + 1.5) - shift, abs=1e-3):
+            assert half[y][1] == pytest.approx(150.0 + t * y - shift, abs=1e-3)
+            straight += 1
+        if a == pytest.approx(t * (y - 1.5) + shift, abs=1e-3):
+            assert half[y][0] == pytest.approx(t * y + shift, abs=1e-3)
+            straight += 1
+    assert straight == 2 * sum(20.0 <= y <= 40.0 for y in full) >= 12
+    assert plans[0.5].metrics.overlap_area_m2 < plans[1.0].metrics.overlap_area_m2
+    assert outside_area(plans[0.5]) <= 1e-4 * field.boundary.area  # chords of sampled arcs

@@ -97,3 +97,77 @@ def test_one_piece_check() -> None:
     # a slightly bent edge is not a split
     bent = Polygon([(0, 0), (50, 0.4), (100, 0), (100, 50), (0, 50)])
     assert crosses_in_one_piece(bent, 3.0)
+
+
+def _trapezium(slope_deg: float) -> Polygon:
+    """60 m high W-area whose right end leans by ``slope_deg`` from the vertical."""
+    t = math.tan(math.radians(slope_deg))
+    return Polygon([(0, 0), (200, 0), (200 + 60 * t, 60), (0, 60)])
+
+
+@pytest.mark.parametrize("share", [1.0, 0.75, 0.5, 0.25, 0.0])
+def test_end_overlap_sets_the_overlap_and_gap_at_an_oblique_end(share: float) -> None:
+    width, slope = 3.0, 30.0
+    w_area = _trapezium(slope)
+    cell = w_area.buffer(20.0, join_style="mitre")
+    tracks = layout_tracks(w_area, cell, width, Remainder.SHIFT, end_overlap=share)
+    t = math.tan(math.radians(slope))
+    # a straight end leaning by the slope: the overlap past it and the gap before it are the
+    # triangles either side of where the track's end crosses it
+    overlap_oracle = 0.5 * (share * width) ** 2 * t
+    gap_oracle = 0.5 * ((1.0 - share) * width) ** 2 * t
+    for line, y in zip(tracks.lines, tracks.offsets, strict=True):
+        x0, x1 = line.coords[0][0], line.coords[-1][0]
+        assert x0 == pytest.approx(0.0)
+        strip = box(x0, y - width / 2, x1, y + width / 2)
+        right = box(150, y - width / 2, 300, y + width / 2)  # the oblique end only
+        band = w_area.intersection(right)
+        assert strip.intersection(right).difference(w_area).area == pytest.approx(
+            overlap_oracle, abs=1e-6
+        )
+        assert band.difference(strip).area == pytest.approx(gap_oracle, abs=1e-6)
+
+
+def test_line_extents_match_shapely() -> None:
+    from agriplan.coverage.tracks import _line_extents
+
+    ring = Polygon(
+        [(0, 0), (50, -5), (80, 20), (60, 25), (70, 45), (10, 40), (20, 20)],
+        holes=[[(30, 10), (40, 10), (40, 15), (30, 15)]],
+    )
+    ys = np.linspace(-8.0, 48.0, 113)
+    first, last = _line_extents(ys, ring)
+    for y, a, b in zip(ys, first, last, strict=True):
+        piece = ring.intersection(shapely.LineString([(-100, y), (200, y)]))
+        if piece.is_empty:
+            assert a == math.inf and b == -math.inf
+        else:
+            bx0, _, bx1, _ = piece.bounds
+            assert (a, b) == pytest.approx((bx0, bx1), abs=1e-9)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.lists(
+        st.tuples(st.floats(-60, 60), st.floats(-60, 60)), min_size=5, max_size=12, unique=True
+    ),
+    st.floats(0.0, 1.0),
+    st.floats(0.0, 1.0),
+)
+def test_less_end_overlap_only_shortens_tracks(points, s1: float, s2: float) -> None:
+    w_area = shapely.MultiPoint(points).convex_hull
+    if w_area.geom_type != "Polygon" or w_area.area < 200:
+        return
+    cell = w_area.buffer(10.0)
+    low, high = sorted((s1, s2))
+    short = layout_tracks(w_area, cell, 3.0, Remainder.SHIFT, end_overlap=low)
+    long = layout_tracks(w_area, cell, 3.0, Remainder.SHIFT, end_overlap=high)
+    # only an outermost track may move (or go, where a pointed tip leaves it no length)
+    assert len(set(short.offsets) ^ set(long.offsets)) <= 4
+    spans = {y: line.coords for y, line in zip(long.offsets, long.lines, strict=True)}
+    common = [(y, line) for y, line in zip(short.offsets, short.lines, strict=True) if y in spans]
+    assert len(common) >= len(long.offsets) - 2
+    for y, line in common:
+        (a0, _), (a1, _) = line.coords
+        (b0, _), (b1, _) = spans[y]
+        assert b0 - 1e-9 <= a0 < a1 <= b1 + 1e-9

@@ -203,6 +203,28 @@ ReproducibleOpt = Annotated[
         "differ a little from run to run on a loaded machine.",
     ),
 ]
+EndOverlapOpt = Annotated[
+    float,
+    typer.Option(
+        "--end-overlap",
+        metavar="SHARE",
+        help="Where a track meets the headland obliquely, the share of its end that reaches "
+        "over the headland, as section control's overlap setting: 1 leaves no gap (default), "
+        "0.5 ends tracks at their centre line, 0 works no ground twice there.",
+    ),
+]
+
+
+def end_overlap(value: float) -> float:
+    """The ``--end-overlap`` share, checked."""
+    if not 0.0 <= value <= 1.0:
+        raise InvalidInputError(
+            f"--end-overlap must be a share between 0 and 1 (1 leaves no gap at the track "
+            f"ends, 0 no overlap), got {value}"
+        )
+    return value
+
+
 EnergyOpt = Annotated[
     str | None,
     typer.Option("--energy", metavar="WH_PER_M", help="Energy used per metre driven, Wh/m."),

@@ -30,6 +30,7 @@ def cover_all(
     machine_file: MachineFileOpt = None,
     reverse: _common.ReverseOpt = None,
     reproducible: _common.ReproducibleOpt = False,
+    end_overlap: _common.EndOverlapOpt = 1.0,
     where: WhereOpt = None,
     min_area: Annotated[
         float,
@@ -69,12 +70,17 @@ def cover_all(
 
     from agriplan.batch import PlanStatus, plan_many, write_rows_csv
     from agriplan.coverage import CoverageOptions
+    from agriplan.coverage.types import DEFAULT_EFFORT_S
     from agriplan.errors import InvalidInputError
     from agriplan.geo.read import select_fields
 
     if min_area < 0:
         raise InvalidInputError(f"--min-area must be 0 or more hectares, got {min_area}")
     machine = _common.machine_from_options(width, turn_radius, machine_file, can_reverse=reverse)
+    options = CoverageOptions(
+        effort_s=None if reproducible else DEFAULT_EFFORT_S,
+        end_overlap=_common.end_overlap(end_overlap),
+    )
     fields = _common.load_fields(field_file, crs=crs, repair=repair)
     chosen = select_fields(fields, where=_common.parse_where(where) or None, label=str(field_file))
     chosen = [(i, f) for i, f in chosen if f.area_ha >= min_area]
@@ -89,7 +95,7 @@ def cover_all(
         rows = plan_many(
             chosen,
             machine,
-            CoverageOptions(effort_s=None) if reproducible else None,
+            options,
             workers=workers,
             on_row=lambda _row: progress.advance(task),
         )

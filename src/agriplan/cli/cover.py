@@ -134,6 +134,7 @@ def cover(
         ),
     ] = False,
     reproducible: _common.ReproducibleOpt = False,
+    end_overlap: _common.EndOverlapOpt = 1.0,
     machine_file: MachineFileOpt = None,
     index: IndexOpt = None,
     id_: IdOpt = None,
@@ -201,6 +202,7 @@ def cover(
         allow_outside=allow_outside,
         square_corners=not round_corners,
         effort_s=None if reproducible else DEFAULT_EFFORT_S,
+        end_overlap=_common.end_overlap(end_overlap),
     )
     plan = plan_coverage(field, machine, options)
     if output is not None:

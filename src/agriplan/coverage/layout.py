@@ -102,7 +102,9 @@ def make_layout(
     if passes == 0:
         reach = local.buffer(machine.width_m, join_style="mitre")
         limit = largest_polygon(shapely.intersection(local_region, reach))
-    tracks = layout_tracks(heads.w_area, limit, machine.width_m, options.remainder, anchor)
+    tracks = layout_tracks(
+        heads.w_area, limit, machine.width_m, options.remainder, anchor, options.end_overlap
+    )
     if tracks.single_piece and not crosses_in_one_piece(local, machine.width_m):
         tracks = replace(tracks, single_piece=False)
     return CellLayout(frame, local, local_region, heads, tracks)

@@ -3,9 +3,11 @@
 Tracks cover the W-area's whole height: the first and last strips touch its lower and upper
 edges, and the remainder (when the height is not a whole number of widths) is spread over all
 gaps or put on the last track (:class:`~agriplan.coverage.types.Remainder`). Each track runs
-over the extent of its strip's intersection with the W-area, shortened where the implement
-would leave the cell; an outermost track that a side oblique to the tracks would cut short is
-moved inwards instead (it overlaps its neighbour a little more).
+over the extent of its strip's intersection with the W-area, so that no gap is left where the
+W-area's edge is oblique to it (or less far, to a share of its end that reaches past the edge:
+``end_overlap``), shortened where the implement would leave the cell; an outermost track that a
+side oblique to the tracks would cut short is moved inwards instead (it overlaps its neighbour
+a little more).
 """
 
 from __future__ import annotations
@@ -68,6 +70,7 @@ def layout_tracks(
     width: float,
     remainder: Remainder,
     anchor: float | None = None,
+    end_overlap: float = 1.0,
 ) -> TrackLayout:
     """Lay the W-area tracks (track frame, tracks along +x).
 
@@ -83,6 +86,10 @@ def layout_tracks(
         Spread or shift the remainder.
     anchor : float, optional
         Offset of an AB line the tracks must align on.
+    end_overlap : float
+        Share of a track's end that reaches past the W-area's edge where the edge is oblique
+        to the track: 1 ends it where its far corner meets the edge (no gap), 0.5 at its
+        centre line, 0 where its near corner does (no overlap).
     """
     if w_area.is_empty:
         return TrackLayout((), (), True)
@@ -111,6 +118,8 @@ def layout_tracks(
         spans.append((float(y), a, b))
     if not spans:
         return TrackLayout((), (), single)
+    if end_overlap < 1.0:
+        spans = _ends_at_share(spans, w_area, half, end_overlap)
     arr = np.array(spans)
     rects = shapely.box(arr[:, 1], arr[:, 0] - half, arr[:, 2], arr[:, 0] + half)
     outside = shapely.area(shapely.difference(rects, cell))
@@ -134,6 +143,75 @@ def layout_tracks(
         lines.append(LineString([(a, y), (b, y)]))
         offsets.append(y)
     return TrackLayout(tuple(lines), tuple(offsets), single)
+
+
+_END_LINES = 9  # lines across a strip whose crossings of the W-area's edge place its ends
+
+
+def _ends_at_share(
+    spans: list[tuple[float, float, float]], w_area: Polygon, half: float, share: float
+) -> list[tuple[float, float, float]]:
+    """Spans ``(y, a, b)`` with each end moved in to where ``share`` of the track's end
+    cross-section lies past the W-area's edge: the quantile, over lines across the strip, of
+    where each line enters and leaves the W-area (the lines' crossings run linearly across a
+    straight oblique edge, so the quantile is exact there)."""
+    arr = np.array(spans)
+    lateral = np.linspace(-half, half, _END_LINES)
+    first, last = _line_extents((arr[:, 0:1] + lateral[None, :]).ravel(), w_area)
+    first = np.where(np.isfinite(first), first, np.nan).reshape(len(spans), -1)
+    last = np.where(np.isfinite(last), last, np.nan).reshape(len(spans), -1)
+    crossed = np.isfinite(first).any(axis=1)
+    start = np.full(len(spans), -np.inf)
+    end = np.full(len(spans), np.inf)
+    if crossed.any():
+        start[crossed] = _row_quantile(first[crossed], 1.0 - share)
+        end[crossed] = _row_quantile(last[crossed], share)
+    a = np.maximum(arr[:, 1], start)
+    b = np.minimum(arr[:, 2], end)
+    b = np.maximum(a, b)  # ends that cross: no length left (a pointed tip), the track goes
+    return [(float(y), float(lo), float(hi)) for y, lo, hi in zip(arr[:, 0], a, b, strict=True)]
+
+
+def _row_quantile(values: np.ndarray, q: float) -> np.ndarray:
+    """The ``q`` quantile (linear interpolation) of each row's values that are not NaN; every
+    row has at least one (:func:`numpy.nanquantile`, without its per-row loop)."""
+    ordered = np.sort(values, axis=1)  # NaNs last
+    count = np.isfinite(values).sum(axis=1)
+    pos = q * (count - 1)
+    lo = np.floor(pos).astype(int)
+    hi = np.minimum(lo + 1, count - 1)
+    rows = np.arange(len(values))
+    frac = pos - lo
+    return ordered[rows, lo] * (1.0 - frac) + ordered[rows, hi] * frac
+
+
+def _line_extents(ys: np.ndarray, poly: Polygon) -> tuple[np.ndarray, np.ndarray]:
+    """Where each horizontal line ``y = ys[i]`` first enters and last leaves ``poly``
+    (``inf``/``-inf`` for a line that misses it): every boundary edge is crossed with the lines
+    whose ``y`` its span holds, found by a sorted search (linear in edges plus crossings)."""
+    order = np.argsort(ys)
+    sorted_ys = ys[order]
+    edges = [np.asarray(r.coords) for r in (poly.exterior, *poly.interiors)]
+    p0 = np.concatenate([e[:-1] for e in edges])
+    p1 = np.concatenate([e[1:] for e in edges])
+    lo = np.minimum(p0[:, 1], p1[:, 1])
+    hi = np.maximum(p0[:, 1], p1[:, 1])
+    i0 = np.searchsorted(sorted_ys, lo, side="left")
+    i1 = np.searchsorted(sorted_ys, hi, side="right")
+    counts = np.maximum(i1 - i0, 0)
+    first = np.full(len(ys), np.inf)
+    last = np.full(len(ys), -np.inf)
+    if counts.sum() == 0:
+        return first, last
+    edge = np.repeat(np.arange(len(p0)), counts)
+    offsets = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+    line = order[np.repeat(i0, counts) + offsets]
+    dy = p1[edge, 1] - p0[edge, 1]
+    t = np.where(dy != 0.0, (ys[line] - p0[edge, 1]) / np.where(dy != 0.0, dy, 1.0), 0.0)
+    x = p0[edge, 0] + t * (p1[edge, 0] - p0[edge, 0])
+    np.minimum.at(first, line, x)
+    np.maximum.at(last, line, x)
+    return first, last
 
 
 KEEP_SHARE = 0.9

@@ -239,6 +239,12 @@ class CoverageOptions:
         plans without deadlines: every fall-back runs, the OR-Tools searches stop after a set
         number of solutions instead of a time, and a field gets the same plan on every run
         (slower on hard fields).
+    end_overlap : float
+        Where a track meets the headland obliquely, the share of its end that reaches over
+        the headland's edge, as section control's overlap setting: 1 (default) ends the track
+        where its far corner meets the headland and leaves no gap; 0.5 ends it at its centre
+        line (small gaps and overlaps alike); 0 ends it where its near corner does and works
+        no ground twice there (small gaps instead).
     """
 
     headland_passes: int | None = None
@@ -261,6 +267,7 @@ class CoverageOptions:
     overlap_weight: float = 2.0
     square_corners: bool = True
     effort_s: float | None = DEFAULT_EFFORT_S
+    end_overlap: float = 1.0
 
     @property
     def solution_limit(self) -> int | None:
@@ -321,6 +328,12 @@ class CoverageOptions:
             raise InvalidInputError(
                 f"effort_s must be a number of seconds > 0, or None to plan without deadlines, "
                 f"got {self.effort_s!r}"
+            )
+        share = self.end_overlap
+        if isinstance(share, bool) or not (isinstance(share, int | float) and 0 <= share <= 1):
+            raise InvalidInputError(
+                f"end_overlap must be a share between 0 and 1 (1 leaves no gap at the track "
+                f"ends, 0 no overlap), got {self.end_overlap!r}"
             )
         if not (math.isfinite(self.ordering_time_limit_s) and self.ordering_time_limit_s > 0):
             raise InvalidInputError(
