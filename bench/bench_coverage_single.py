@@ -9,7 +9,9 @@ A parcel the planner refuses (``InfeasiblePlanError``: somewhere no manoeuvre fi
 boundary) is counted apart and left out of the medians; the baseline may sweep outside
 (``allow_outside``), and its area outside is one of the figures.
 
-Run: .venv/bin/python bench/bench_coverage_single.py [--repeats N] [--limit N]
+``--end-overlap S`` plans both with that share of an oblique track end over the headland.
+
+Run: .venv/bin/python bench/bench_coverage_single.py [--repeats N] [--limit N] [--end-overlap S]
 """
 
 from __future__ import annotations
@@ -49,7 +51,7 @@ def longest_edge(f) -> int:
     return int(np.argmax(d))
 
 
-def run(fields, machine, repeats: int) -> dict[str, list[float]]:
+def run(fields, machine, repeats: int, end_overlap: float = 1.0) -> dict[str, list[float]]:
     from agriplan.coverage import CoverageOptions, plan_coverage
     from agriplan.errors import InfeasiblePlanError
 
@@ -64,7 +66,7 @@ def run(fields, machine, repeats: int) -> dict[str, list[float]]:
         try:
             for _ in range(repeats):
                 t0 = time.perf_counter()
-                plan = plan_coverage(f, machine)
+                plan = plan_coverage(f, machine, CoverageOptions(end_overlap=end_overlap))
                 times.append(time.perf_counter() - t0)
         except InfeasiblePlanError:
             # refused (no manoeuvre fits everywhere inside): counted apart, not in the medians
@@ -72,7 +74,10 @@ def run(fields, machine, repeats: int) -> dict[str, list[float]]:
             continue
         # the baseline is a reference: it may sweep outside (its area is one of the figures)
         base_opts = CoverageOptions(
-            edge=longest_edge(f), ordering="boustrophedon", allow_outside=True
+            edge=longest_edge(f),
+            ordering="boustrophedon",
+            allow_outside=True,
+            end_overlap=end_overlap,
         )
         t0 = time.perf_counter()
         base = plan_coverage(f, machine, base_opts)
@@ -97,6 +102,12 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=2, help="plans per field for the timing")
     parser.add_argument("--limit", type=int, default=0, help="only the first N parcels (0 = all)")
+    parser.add_argument(
+        "--end-overlap",
+        type=float,
+        default=1.0,
+        help="share of an oblique track end reaching over the headland (both plans)",
+    )
     args = parser.parse_args()
     if not LPIS.is_dir():
         print(f"skipped: {LPIS} is absent (the shared data lives beside the clone)")
@@ -114,10 +125,11 @@ def main() -> int:
     print(
         f"{len(fields)} parcels (>= 0.5 ha, no holes, area >= 97 % of hull), "
         f"median area {statistics.median(f.area_ha for f in fields):.2f} ha, {args.repeats} repeats"
+        f", end overlap {args.end_overlap:g}"
     )
     machines = (Machine(3.0, 5.0), Machine(3.0, 5.0, can_reverse=True), Machine(12.0, 6.0))
     for machine in machines:
-        rows = run(fields, machine, args.repeats)
+        rows = run(fields, machine, args.repeats, args.end_overlap)
         refused = rows.pop("refused")
         med = {k: statistics.median(v) for k, v in rows.items()}
         nw = np.array(rows["nw"])
