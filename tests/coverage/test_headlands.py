@@ -121,16 +121,45 @@ def test_headland_passes_are_drivable_and_stay_inside_around_reflex_corners(seed
         assert line.buffer(1.5, cap_style="flat").difference(cell).area < 0.05
 
 
-def test_a_pass_swings_wide_of_a_reflex_corner_it_could_not_turn_round() -> None:
+def _chevron(turn_deg: float) -> tuple[Polygon, tuple[float, float]]:
+    """A field whose border turns right by ``turn_deg`` at one reflex vertex, and that vertex."""
+    a = math.radians(180.0 - turn_deg)
+    vertex = (60.0, 40.0)
+    far = (60.0 + 60.0 * math.cos(a), 40.0 + 60.0 * math.sin(a))
+    return Polygon([(-80, 0), (120, 0), (120, 40), vertex, far, (-80, far[1])]), vertex
+
+
+@pytest.mark.parametrize("turn_deg", [30.0, 60.0, 90.0, 115.0])
+def test_passes_cut_a_reflex_corner_as_close_as_their_offset(turn_deg: float) -> None:
+    from shapely.geometry import LineString, Point
+
+    from agriplan.coverage.drivable import sharp_corners
+    from agriplan.coverage.headlands import _pass_rings
+    from agriplan.coverage.types import Segment, SegmentKind
+
+    cell, vertex = _chevron(turn_deg)
+    rings = _pass_rings(cell, 3.0, 5.0, 3)
+    assert len(rings) == 3
+    for k, ring in enumerate(rings):
+        offset = (k + 0.5) * 3.0
+        line = LineString(ring.coords)
+        # never nearer the reflex vertex than the pass's offset (its implement stays inside)
+        assert ring.distance(Point(vertex)) >= offset - 0.005
+        assert line.buffer(1.5, cap_style="flat").difference(cell).area < 0.01
+        work = Segment(SegmentKind.WORK, line, 0, 0, True, False, None, "")
+        assert sharp_corners([work], 5.0) == []
+    # the outer pass, which cannot turn round the vertex on its 1.5 m offset arc, cuts the
+    # corner with an arc of R that comes as close: a disc through the corner of its offset
+    # would keep it offset / cos(turn / 2) away (2.1 m at a right angle)
+    assert rings[0].distance(Point(vertex)) < 1.5 + 0.05
+
+
+def test_a_pass_swings_wide_of_a_corner_too_sharp_to_cut() -> None:
     from shapely.geometry import Point
 
     from agriplan.coverage.headlands import _pass_rings
 
-    ell = box(0, 0, 100, 50).union(box(0, 0, 50, 100))  # reflex corner at (50, 50)
-    outer = _pass_rings(ell, 3.0, 5.0, 1)[0]
-    # the 1.5 m offset would turn round the corner on a 1.5 m arc; with R = 5 m the pass stays
-    # farther from it, and it still follows both edges at 1.5 m (to a centimetre: the arcs
-    # that join it to them are sampled) away from the corner
-    assert outer.distance(Point(50, 50)) > 1.5 + 0.3
-    assert outer.distance(Point(50, 80)) < 1.5 + 0.01
-    assert outer.distance(Point(80, 50)) < 1.5 + 0.01
+    cell, vertex = _chevron(150.0)
+    outer = _pass_rings(cell, 3.0, 5.0, 1)[0]
+    assert outer.distance(Point(vertex)) > 1.5 + 0.3
+    assert outer.buffer(1.5, cap_style="flat").difference(cell).area < 0.01

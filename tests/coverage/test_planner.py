@@ -372,10 +372,11 @@ def test_less_end_overlap_ends_tracks_nearer_and_stays_safe():
         assert a - 1e-9 <= half[y][0] < half[y][1] <= b + 1e-9
         if not 20.0 <= y <= 40.0:
             continue  # the ends of the outer tracks meet the W-area's rounded corners
-        if b == pytest.approx(150.0 + t * (y + 1.5) - shift, abs=1e-3):
+        # (to a centimetre across the strip: its extent leaves out slivers along its edges)
+        if b == pytest.approx(150.0 + t * (y + 1.5) - shift, abs=0.01):
             assert half[y][1] == pytest.approx(150.0 + t * y - shift, abs=1e-3)
             straight += 1
-        if a == pytest.approx(t * (y - 1.5) + shift, abs=1e-3):
+        if a == pytest.approx(t * (y - 1.5) + shift, abs=0.01):
             assert half[y][0] == pytest.approx(t * y + shift, abs=1e-3)
             straight += 1
     assert straight == 2 * sum(20.0 <= y <= 40.0 for y in full) >= 12

@@ -114,8 +114,8 @@ def test_corner_tips_too_small_for_a_track_are_not_inside() -> None:
 
 
 def _neck_field() -> Polygon:
-    """Two squares joined by a neck 22 m wide and 8 m long: the third pass splits in two."""
-    return shapely.union_all([box(0, 0, 60, 60), box(59, 19, 69, 41), box(68, 0, 128, 60)])
+    """Two squares joined by a neck 16 m wide and 8 m long: the third pass splits in two."""
+    return shapely.union_all([box(0, 0, 60, 60), box(59, 22, 69, 38), box(68, 0, 128, 60)])
 
 
 def test_a_small_part_left_between_the_passes_at_a_neck_is_worked() -> None:

@@ -116,6 +116,8 @@ def test_end_overlap_sets_the_overlap_and_gap_at_an_oblique_end(share: float) ->
     # triangles either side of where the track's end crosses it
     overlap_oracle = 0.5 * (share * width) ** 2 * t
     gap_oracle = 0.5 * ((1.0 - share) * width) ** 2 * t
+    # the extents come from a strip a centimetre narrower each side (slivers along its edges)
+    tol = width * 0.01 * t
     for line, y in zip(tracks.lines, tracks.offsets, strict=True):
         x0, x1 = line.coords[0][0], line.coords[-1][0]
         assert x0 == pytest.approx(0.0)
@@ -123,9 +125,9 @@ def test_end_overlap_sets_the_overlap_and_gap_at_an_oblique_end(share: float) ->
         right = box(150, y - width / 2, 300, y + width / 2)  # the oblique end only
         band = w_area.intersection(right)
         assert strip.intersection(right).difference(w_area).area == pytest.approx(
-            overlap_oracle, abs=1e-6
+            overlap_oracle, abs=tol
         )
-        assert band.difference(strip).area == pytest.approx(gap_oracle, abs=1e-6)
+        assert band.difference(strip).area == pytest.approx(gap_oracle, abs=tol)
 
 
 def test_line_extents_match_shapely() -> None:
@@ -171,3 +173,16 @@ def test_less_end_overlap_only_shortens_tracks(points, s1: float, s2: float) -> 
         (a0, _), (a1, _) = line.coords
         (b0, _), (b1, _) = spans[y]
         assert b0 - 1e-9 <= a0 < a1 <= b1 + 1e-9
+
+
+def test_a_sliver_along_a_strip_edge_does_not_stretch_its_track() -> None:
+    # a pass a few millimetres off its offset leaves a sliver of W-area along the edge of the
+    # next strip; joined to a bump the strip does cover, it must not carry the track along
+    w_area = shapely.union_all([box(0, 0, 100, 30), box(0, 30, 80, 30.004), box(80, 30, 100, 36)])
+    cell = w_area.buffer(10.0, join_style="mitre")
+    tracks = layout_tracks(w_area, cell, 3.0, Remainder.SHIFT)
+    spans = {round(y, 6): line.coords for y, line in zip(tracks.offsets, tracks.lines, strict=True)}
+    (x0, _), (x1, _) = spans[31.5]
+    assert x0 == pytest.approx(80.0) and x1 == pytest.approx(100.0)
+    (x0, _), (x1, _) = spans[1.5]
+    assert x0 == pytest.approx(0.0) and x1 == pytest.approx(100.0)

@@ -9,8 +9,9 @@ a headland.
 Headland passes follow the boundary at offsets ``(k + 0.5) * width``; their corners are rounded
 with the turning radius, so the machine can drive them with the tool on: convex corners by an
 opening of the offset polygon by a disc of radius R, concave ones (at reflex vertices of the
-cell) by a disc of radius R through the corner, joined to the pass by arcs of R (a closing of
-the outside), so the pass swings wide of the corner rather than turning on the spot.
+cell) by a disc of radius R joined to the pass by arcs of R (a closing of the outside): the
+pass cuts the corner as close to the reflex vertex as its offset, rather than turning on the
+spot.
 """
 
 from __future__ import annotations
@@ -43,6 +44,7 @@ SIDE_TOLERANCE = 0.05
 """A side edge may drift sideways by at most this fraction of a working width over its length."""
 
 _RING_RESOLUTION = 8
+_ROOM_RESOLUTION = 64
 _GRID_M = 1e-6  # snap grid of overlays, metres
 _ZIGZAG_M = 0.05  # pieces of a rounded pass shorter than this are merged, metres
 _STRAY_M = 0.005  # how much closer to the boundary than its offset a pass may run, metres
@@ -157,7 +159,11 @@ def _pass_rings(cell: Polygon, width: float, radius: float, passes: int) -> list
         )
         if core.is_empty or core.area <= 1e-9:
             break
-        poly = within_offset(rounded_pass(core, radius), cell, offset) if radius > 0 else core
+        poly = (
+            within_offset(rounded_pass(core, radius, offset, cell), cell, offset)
+            if radius > 0
+            else core
+        )
         if poly.is_empty or poly.area <= 1e-9:
             break
         rings.append(orient(poly, 1.0).exterior)
@@ -170,10 +176,21 @@ def _cut_angle(radius: float) -> float:
     return 2.0 * math.acos(radius / (radius + DRIVE_TOLERANCE_M))
 
 
-def rounded_pass(core: Polygon, radius: float) -> Polygon:
+_VERTEX_M = 0.01  # how near the border the reflex vertex behind a concave corner must be
+_DIP_M = 0.1  # least depth by which a disc rounding a concave corner crosses the pass, metres
+
+
+def rounded_pass(
+    core: Polygon, radius: float, offset: float | None = None, region: Polygon | None = None
+) -> Polygon:
     """``core`` grown by ``radius`` (convex corners rounded) with its concave corners rounded
-    to ``radius`` from inside: the outside, with a disc of that radius through each concave
-    corner (centred along the corner's bisector), closed by the same disc."""
+    to ``radius`` from inside: the outside, with a disc of that radius at each concave corner
+    (centred along the corner's bisector), closed by the same disc.
+
+    Without ``offset`` each disc runs through its corner, so the pass swings wide of it. With
+    the pass's ``offset`` inside ``region``, a disc sits as far out as keeps the pass that far
+    from the region's reflex vertex behind the corner (:func:`_hugging`): the pass then cuts
+    the corner instead, as close to the vertex as it runs to the sides."""
     grown = largest_polygon(core.buffer(radius, quad_segs=_RING_RESOLUTION))
     ring = orient(grown, 1.0).exterior
     xy = np.asarray(ring.coords)[:-1]
@@ -194,10 +211,19 @@ def rounded_pass(core: Polygon, radius: float) -> Polygon:
     normal = np.column_stack([u_in[:, 1] + u_out[:, 1], -(u_in[:, 0] + u_out[:, 0])])
     normal /= np.hypot(*normal.T)[:, None]
     sagitta = radius * (1.0 - math.cos(math.pi / (4 * _RING_RESOLUTION)))
-    centres = xy[concave] + (radius - sagitta - _INSIDE_M) * normal
+    reach = np.full(len(concave), radius)
+    tips: list[Polygon] = []
+    if offset is not None and region is not None:
+        reach, tips = _hugging(
+            xy, concave, -turn[concave], u_in, u_out, normal, radius, offset, region
+        )
+    centres = xy[concave] + (reach - sagitta - _INSIDE_M)[:, None] * normal
     discs = shapely.buffer(shapely.points(centres), radius, quad_segs=_RING_RESOLUTION)
     frame = shapely.box(*grown.buffer(3 * radius).bounds)
-    outside = shapely.union_all([frame.difference(grown), *discs], grid_size=_GRID_M)
+    outside = frame.difference(grown)
+    if tips:
+        outside = outside.difference(shapely.union_all(tips))
+    outside = shapely.union_all([outside, *discs], grid_size=_GRID_M)
     closed = outside.buffer(radius, quad_segs=_RING_RESOLUTION).buffer(
         -radius, quad_segs=_RING_RESOLUTION
     )
@@ -214,6 +240,54 @@ def rounded_pass(core: Polygon, radius: float) -> Polygon:
     return largest_polygon(clean if clean.is_valid else shapely.make_valid(clean))
 
 
+def _hugging(
+    xy: np.ndarray,
+    concave: np.ndarray,
+    turn: np.ndarray,
+    u_in: np.ndarray,
+    u_out: np.ndarray,
+    normal: np.ndarray,
+    radius: float,
+    offset: float,
+    region: Polygon,
+) -> tuple[np.ndarray, list[Polygon]]:
+    """For the concave corners ``xy[concave]`` of a pass (turning right by ``turn`` radians,
+    sides along ``u_in`` and ``u_out``), how far out along the bisector the disc rounding
+    each is centred, and the tips of the outside between the corner and its disc that the
+    pass then cuts.
+
+    The border's reflex vertex lies ``offset / cos(turn / 2)`` beyond the corner; a disc
+    centred ``t`` out keeps the pass ``offset`` from it for ``t <= offset / cos + R - offset``,
+    and a disc centred farther than ``(R - dip) / cos`` would no longer cross both sides (a
+    pass ``R`` or more from the border rounds the corner by that nearly tangent disc). A
+    corner turning more than 120 degrees, whose sides are too short for the tip, or with no
+    reflex vertex of ``region`` where one should be (the corner comes from several nearby
+    features), keeps the disc through it."""
+    half = np.cos(0.5 * turn)
+    behind = xy[concave] + (offset / np.maximum(half, 1e-9))[:, None] * normal
+    on_border = shapely.distance(shapely.points(behind), region.boundary) < _VERTEX_M
+    reach = np.full(len(concave), radius)
+    tips: list[Polygon] = []
+    n = len(xy)
+    for j, i in enumerate(concave):
+        c = float(half[j])
+        if c < 0.5 or not on_border[j]:
+            continue
+        t = min((radius - _DIP_M) / c, offset / c + radius - offset)
+        if t <= radius + 1e-6:
+            continue
+        # where the disc crosses the sides: the tip runs a little short of the far crossing
+        foot, depth = t * math.sqrt(1.0 - c * c), t * c
+        length = foot + 0.9 * math.sqrt(max(radius * radius - depth * depth, 0.0))
+        back = math.hypot(*(xy[i] - xy[(i - 1) % n]))
+        ahead = math.hypot(*(xy[(i + 1) % n] - xy[i]))
+        if length > 0.9 * min(back, ahead):
+            continue
+        reach[j] = t
+        tips.append(Polygon([xy[i], xy[i] - length * u_in[j], xy[i] + length * u_out[j]]))
+    return reach, tips
+
+
 def within_offset(poly: Polygon, region: Polygon, offset: float) -> Polygon:
     """A rounded pass's polygon cut back to ``offset`` inside ``region`` where it strays more
     than :data:`_STRAY_M` closer to the boundary. The closing that rounds its concave corners
@@ -221,7 +295,8 @@ def within_offset(poly: Polygon, region: Polygon, offset: float) -> Polygon:
     (up to 2.5 cm) off, and tilt the whole straight piece towards the boundary."""
     if poly.is_empty or not shapely.dwithin(poly.exterior, region.boundary, offset - _STRAY_M):
         return poly
-    room = region.buffer(-offset, join_style="mitre", mitre_limit=10.0)
+    # round about reflex vertices (chords within 0.1 mm of their arcs), as the true erosion is
+    room = region.buffer(-offset, quad_segs=_ROOM_RESOLUTION)
     return largest_polygon(_overlay(shapely.intersection, poly, room))
 
 

@@ -48,7 +48,11 @@ def field_rings(region: Polygon, machine: Machine, passes: int) -> list[LineStri
         core = region.buffer(-(offset + r), join_style="mitre", mitre_limit=10.0)
         level = []
         for piece in polygons_of(core, min_area_m2=1e-9):
-            poly = within_offset(rounded_pass(piece, r), region, offset) if r > 0 else piece
+            poly = (
+                within_offset(rounded_pass(piece, r, offset, region), region, offset)
+                if r > 0
+                else piece
+            )
             if isinstance(poly, Polygon) and not poly.is_empty and poly.area > w * w:
                 level.append((k, orient(poly, 1.0)))
         if not level:

@@ -24,6 +24,7 @@ from agriplan.coverage.types import Remainder
 __all__ = ["TrackLayout", "crosses_in_one_piece", "layout_tracks", "track_offsets"]
 
 _EPS = 1e-7
+_EDGE_M = 0.01  # slivers of W-area along a strip's edge (a pass 5 mm off) add no extent
 
 
 @dataclass(frozen=True)
@@ -98,7 +99,8 @@ def layout_tracks(
     if len(ys) == 0:
         return TrackLayout((), (), True)
     half = 0.5 * width
-    strips = shapely.box(x0 - 1.0, ys - half, x1 + 1.0, ys + half)
+    # a hair narrower than the implement: a W-area edge along a strip's edge adds no extent
+    strips = shapely.box(x0 - 1.0, ys - half + _EDGE_M, x1 + 1.0, ys + half - _EDGE_M)
     pieces = shapely.intersection(strips, w_area)
     lines: list[LineString] = []
     offsets: list[float] = []
