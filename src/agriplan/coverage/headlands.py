@@ -44,7 +44,7 @@ SIDE_TOLERANCE = 0.05
 """A side edge may drift sideways by at most this fraction of a working width over its length."""
 
 _RING_RESOLUTION = 8
-_ROOM_RESOLUTION = 64
+_ROOM_RESOLUTION = 16
 _GRID_M = 1e-6  # snap grid of overlays, metres
 _ZIGZAG_M = 0.05  # pieces of a rounded pass shorter than this are merged, metres
 _STRAY_M = 0.005  # how much closer to the boundary than its offset a pass may run, metres
@@ -295,7 +295,7 @@ def within_offset(poly: Polygon, region: Polygon, offset: float) -> Polygon:
     (up to 2.5 cm) off, and tilt the whole straight piece towards the boundary."""
     if poly.is_empty or not shapely.dwithin(poly.exterior, region.boundary, offset - _STRAY_M):
         return poly
-    # round about reflex vertices (chords within 0.1 mm of their arcs), as the true erosion is
+    # round about reflex vertices, as the true erosion is (chords within 2 mm of a 1.5 m arc)
     room = region.buffer(-offset, quad_segs=_ROOM_RESOLUTION)
     return largest_polygon(_overlay(shapely.intersection, poly, room))
 
