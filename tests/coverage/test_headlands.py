@@ -129,7 +129,7 @@ def _chevron(turn_deg: float) -> tuple[Polygon, tuple[float, float]]:
     return Polygon([(-80, 0), (120, 0), (120, 40), vertex, far, (-80, far[1])]), vertex
 
 
-@pytest.mark.parametrize("turn_deg", [30.0, 60.0, 90.0, 115.0])
+@pytest.mark.parametrize("turn_deg", [30.0, 60.0, 90.0, 115.0, 135.0, 160.0])
 def test_passes_cut_a_reflex_corner_as_close_as_their_offset(turn_deg: float) -> None:
     from shapely.geometry import LineString, Point
 
@@ -153,13 +153,3 @@ def test_passes_cut_a_reflex_corner_as_close_as_their_offset(turn_deg: float) ->
     # would keep it offset / cos(turn / 2) away (2.1 m at a right angle)
     assert rings[0].distance(Point(vertex)) < 1.5 + 0.05
 
-
-def test_a_pass_swings_wide_of_a_corner_too_sharp_to_cut() -> None:
-    from shapely.geometry import Point
-
-    from agriplan.coverage.headlands import _pass_rings
-
-    cell, vertex = _chevron(150.0)
-    outer = _pass_rings(cell, 3.0, 5.0, 1)[0]
-    assert outer.distance(Point(vertex)) > 1.5 + 0.3
-    assert outer.buffer(1.5, cap_style="flat").difference(cell).area < 0.01

@@ -177,6 +177,7 @@ def _cut_angle(radius: float) -> float:
 
 
 _VERTEX_M = 0.01  # how near the border the reflex vertex behind a concave corner must be
+_MIN_HALF_COS = 0.15  # corners turning more (163 degrees) keep the disc through them
 _DIP_M = 0.1  # least depth by which a disc rounding a concave corner crosses the pass, metres
 
 
@@ -260,7 +261,7 @@ def _hugging(
     centred ``t`` out keeps the pass ``offset`` from it for ``t <= offset / cos + R - offset``,
     and a disc centred farther than ``(R - dip) / cos`` would no longer cross both sides (a
     pass ``R`` or more from the border rounds the corner by that nearly tangent disc). A
-    corner turning more than 120 degrees, whose sides are too short for the tip, or with no
+    corner turning more than 163 degrees, whose sides are too short for the tip, or with no
     reflex vertex of ``region`` where one should be (the corner comes from several nearby
     features), keeps the disc through it."""
     half = np.cos(0.5 * turn)
@@ -271,7 +272,7 @@ def _hugging(
     n = len(xy)
     for j, i in enumerate(concave):
         c = float(half[j])
-        if c < 0.5 or not on_border[j]:
+        if c < _MIN_HALF_COS or not on_border[j]:
             continue
         t = min((radius - _DIP_M) / c, offset / c + radius - offset)
         if t <= radius + 1e-6:
