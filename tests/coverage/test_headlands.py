@@ -152,4 +152,3 @@ def test_passes_cut_a_reflex_corner_as_close_as_their_offset(turn_deg: float) ->
     # corner with an arc of R that comes as close: a disc through the corner of its offset
     # would keep it offset / cos(turn / 2) away (2.1 m at a right angle)
     assert rings[0].distance(Point(vertex)) < 1.5 + 0.05
-
