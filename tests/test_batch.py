@@ -131,7 +131,9 @@ def test_cli_reverse_plans_a_reversing_machine(register_file):
         assert r["coverage_ratio"] > 0.999
 
 
-def test_cli_reproducible_plans_without_deadlines(register_file, monkeypatch):
+@pytest.fixture
+def seen_options(monkeypatch):
+    """The options every plan of the batch is made with."""
     import agriplan.coverage as coverage
 
     seen = []
@@ -142,25 +144,20 @@ def test_cli_reproducible_plans_without_deadlines(register_file, monkeypatch):
         return original(field, machine, options)
 
     monkeypatch.setattr(coverage, "plan_coverage", spy)
+    return seen
+
+
+def test_cli_reproducible_plans_without_deadlines(register_file, seen_options):
     result = _batch_cover(register_file, "--reproducible", "--json")
     assert result.exit_code == 0, result.output
     assert [r["status"] for r in json.loads(result.stdout)] == ["planned", "planned"]
-    assert len(seen) == 2 and all(o is not None and o.effort_s is None for o in seen)
+    assert len(seen_options) == 2
+    assert all(o is not None and o.effort_s is None for o in seen_options)
 
 
-def test_cli_end_overlap_reaches_every_plan(register_file, monkeypatch):
-    import agriplan.coverage as coverage
-
-    seen = []
-    original = coverage.plan_coverage
-
-    def spy(field, machine, options=None):
-        seen.append(options)
-        return original(field, machine, options)
-
-    monkeypatch.setattr(coverage, "plan_coverage", spy)
+def test_cli_end_overlap_reaches_every_plan(register_file, seen_options):
     result = _batch_cover(register_file, "--end-overlap", "0.5", "--json")
     assert result.exit_code == 0, result.output
     assert [r["status"] for r in json.loads(result.stdout)] == ["planned", "planned"]
-    assert [o.end_overlap for o in seen] == [0.5, 0.5]
-    assert all(o.effort_s is not None for o in seen)
+    assert [o.end_overlap for o in seen_options] == [0.5, 0.5]
+    assert all(o.effort_s is not None for o in seen_options)
