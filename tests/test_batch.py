@@ -161,3 +161,9 @@ def test_cli_end_overlap_reaches_every_plan(register_file, seen_options):
     assert [r["status"] for r in json.loads(result.stdout)] == ["planned", "planned"]
     assert [o.end_overlap for o in seen_options] == [0.5, 0.5]
     assert all(o.effort_s is not None for o in seen_options)
+
+
+def test_cli_options_reach_worker_processes(register_file):
+    result = _batch_cover(register_file, "--end-overlap", "0.5", "--workers", "2", "--json")
+    assert result.exit_code == 0, result.output
+    assert [r["status"] for r in json.loads(result.stdout)] == ["planned", "planned"]

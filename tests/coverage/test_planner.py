@@ -382,3 +382,16 @@ def test_less_end_overlap_ends_tracks_nearer_and_stays_safe():
     assert straight == 2 * sum(20.0 <= y <= 40.0 for y in full) >= 12
     assert plans[0.5].metrics.overlap_area_m2 < plans[1.0].metrics.overlap_area_m2
     assert outside_area(plans[0.5]) <= 1e-4 * field.boundary.area  # chords of sampled arcs
+
+
+def test_options_survive_pickling_for_worker_processes():
+    import pickle
+
+    options = CoverageOptions(
+        edge_costs={"p3": 2.0}, end_overlap=0.5, effort_s=None, entry=(1.0, 2.0), work="plough"
+    )
+    again = pickle.loads(pickle.dumps(options))
+    assert again == options
+    assert dict(again.edge_costs) == {"p3": 2.0}
+    with pytest.raises(TypeError):
+        again.edge_costs["p3"] = 1.0  # type: ignore[index]  # still read-only

@@ -9,7 +9,7 @@ from __future__ import annotations
 import enum
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any, TypeVar
 
@@ -268,6 +268,15 @@ class CoverageOptions:
     square_corners: bool = True
     effort_s: float | None = DEFAULT_EFFORT_S
     end_overlap: float = 1.0
+
+    def __reduce__(self) -> tuple[type[CoverageOptions], tuple[object, ...]]:
+        """Pickled with the edge costs as a plain dict (a read-only view is not picklable), so
+        that the options reach worker processes; unpickling checks them again."""
+        values = tuple(
+            dict(self.edge_costs) if f.name == "edge_costs" else getattr(self, f.name)
+            for f in fields(self)
+        )
+        return (type(self), values)
 
     @property
     def solution_limit(self) -> int | None:
