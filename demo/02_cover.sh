@@ -18,6 +18,10 @@ echo "-- parcel 20 (3.8 ha), ploughing (headlands last), tracks parallel to boun
 agriplan cover "$FIELDS" --id 20 --width 3 --turn-radius 5 --work plough --edge 0 \
     -o "$OUT/dk20_plough.geojson" --plot "$OUT/dk20_plough.png"
 
+echo "-- the sprayer again, its track ends reaching half way over the headland (section control at 50 %)"
+agriplan cover "$FIELDS" --id 11 --width 12 --turn-radius 6 --work spray --objective manoeuvres \
+    --end-overlap 0.5 --json
+
 echo "-- parcel 11 again with a tractor that may reverse: headland corners worked square"
 agriplan cover "$FIELDS" --id 11 --width 3 --turn-radius 5 --reverse \
     --plot "$OUT/dk11_w3_reverse.png" --json
