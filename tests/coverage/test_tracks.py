@@ -186,3 +186,26 @@ def test_a_sliver_along_a_strip_edge_does_not_stretch_its_track() -> None:
     assert x0 == pytest.approx(80.0) and x1 == pytest.approx(100.0)
     (x0, _), (x1, _) = spans[1.5]
     assert x0 == pytest.approx(0.0) and x1 == pytest.approx(100.0)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 100_000))
+def test_line_extents_match_shapely_on_random_polygons(seed: int) -> None:
+    from agriplan.coverage.tracks import _line_extents
+
+    rng = np.random.default_rng(seed)
+    angles = np.sort(rng.uniform(0, 2 * np.pi, 12))
+    radii = rng.uniform(20, 60, 12)
+    poly = Polygon(np.column_stack([radii * np.cos(angles), radii * np.sin(angles)]))
+    hole = shapely.Point(rng.uniform(-5, 5, 2)).buffer(rng.uniform(1, 8))
+    if not poly.is_valid or not poly.buffer(-1).contains(hole):
+        return
+    poly = poly.difference(hole)
+    ys = rng.uniform(-65, 65, 50)
+    first, last = _line_extents(ys, poly)
+    for y, a, b in zip(ys, first, last, strict=True):
+        piece = poly.intersection(shapely.LineString([(-100, y), (100, y)]))
+        if piece.is_empty or piece.length == 0:
+            continue
+        bx0, _, bx1, _ = piece.bounds
+        assert (a, b) == pytest.approx((bx0, bx1), abs=1e-7)
