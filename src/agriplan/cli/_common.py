@@ -215,14 +215,17 @@ EndOverlapOpt = Annotated[
 ]
 
 
-def end_overlap(value: float) -> float:
-    """The ``--end-overlap`` share, checked."""
-    if not 0.0 <= value <= 1.0:
+def planning_options(reproducible: bool, end_overlap: float) -> dict[str, Any]:
+    """The coverage options ``--reproducible`` and ``--end-overlap`` set, as keywords of
+    :class:`~agriplan.coverage.CoverageOptions` (the share checked)."""
+    from agriplan.coverage.types import DEFAULT_EFFORT_S
+
+    if not 0.0 <= end_overlap <= 1.0:
         raise InvalidInputError(
             f"--end-overlap must be a share between 0 and 1 (1 leaves no gap at the track "
-            f"ends, 0 no overlap), got {value}"
+            f"ends, 0 no overlap), got {end_overlap}"
         )
-    return value
+    return {"effort_s": None if reproducible else DEFAULT_EFFORT_S, "end_overlap": end_overlap}
 
 
 EnergyOpt = Annotated[

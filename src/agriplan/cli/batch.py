@@ -70,17 +70,13 @@ def cover_all(
 
     from agriplan.batch import PlanStatus, plan_many, write_rows_csv
     from agriplan.coverage import CoverageOptions
-    from agriplan.coverage.types import DEFAULT_EFFORT_S
     from agriplan.errors import InvalidInputError
     from agriplan.geo.read import select_fields
 
     if min_area < 0:
         raise InvalidInputError(f"--min-area must be 0 or more hectares, got {min_area}")
     machine = _common.machine_from_options(width, turn_radius, machine_file, can_reverse=reverse)
-    options = CoverageOptions(
-        effort_s=None if reproducible else DEFAULT_EFFORT_S,
-        end_overlap=_common.end_overlap(end_overlap),
-    )
+    options = CoverageOptions(**_common.planning_options(reproducible, end_overlap))
     fields = _common.load_fields(field_file, crs=crs, repair=repair)
     chosen = select_fields(fields, where=_common.parse_where(where) or None, label=str(field_file))
     chosen = [(i, f) for i, f in chosen if f.area_ha >= min_area]

@@ -157,7 +157,7 @@ def cover(
     from shapely.geometry import Point
 
     from agriplan.coverage import CoverageOptions, plan_coverage
-    from agriplan.coverage.types import DEFAULT_EFFORT_S, ABLine, Objective, WorkKind
+    from agriplan.coverage.types import ABLine, Objective, WorkKind
     from agriplan.errors import InvalidInputError
 
     field = _common.load_field(field_file, index=index, id=id_, where=where)
@@ -201,8 +201,7 @@ def cover(
         exit=to_plan(exit_, "--exit") if exit_ else None,
         allow_outside=allow_outside,
         square_corners=not round_corners,
-        effort_s=None if reproducible else DEFAULT_EFFORT_S,
-        end_overlap=_common.end_overlap(end_overlap),
+        **_common.planning_options(reproducible, end_overlap),
     )
     plan = plan_coverage(field, machine, options)
     if output is not None:

@@ -36,6 +36,7 @@ __all__ = [
     "end_edge_mask",
     "largest_polygon",
     "make_headlands",
+    "offset_pass",
     "rounded_pass",
     "within_offset",
 ]
@@ -159,15 +160,20 @@ def _pass_rings(cell: Polygon, width: float, radius: float, passes: int) -> list
         )
         if core.is_empty or core.area <= 1e-9:
             break
-        poly = (
-            within_offset(rounded_pass(core, radius, offset, cell), cell, offset)
-            if radius > 0
-            else core
-        )
+        poly = offset_pass(core, cell, radius, offset)
         if poly.is_empty or poly.area <= 1e-9:
             break
         rings.append(orient(poly, 1.0).exterior)
     return rings
+
+
+def offset_pass(core: Polygon, region: Polygon, radius: float, offset: float) -> Polygon:
+    """The polygon of the headland pass ``offset`` inside ``region`` whose corners are rounded
+    to ``radius``, from ``core`` (``region`` shrunk by ``offset + radius``):
+    :func:`rounded_pass`, kept to its offset by :func:`within_offset`."""
+    if radius <= 0:
+        return core
+    return within_offset(rounded_pass(core, radius, offset, region), region, offset)
 
 
 def _cut_angle(radius: float) -> float:

@@ -450,14 +450,14 @@ def _within_any(cell: Polygon, areas: tuple[Polygon, ...]) -> bool:
 def _chain(chosen: list[CellPlan], setting: _Setting) -> tuple[list[list[Segment]], list[Segment]]:
     """The transits that lead to each cell plan in turn (from the I-area to the first), and
     the one from the last to the O-area."""
-    tg, machine, step, options = setting.tg, setting.machine, setting.step, setting.options
+    tg, options = setting.tg, setting.options
     here: Pose | None = _area_point(options.entry, chosen[0].start, tg)
     leads: list[list[Segment]] = []
     for cp in chosen:
-        leads.append([] if here is None else transit_segments(tg, here, cp.start, machine, step))
+        leads.append([] if here is None else setting.link(here, cp.start))
         here = cp.end
     end_pose = _area_point(options.exit, chosen[-1].end, tg)
-    tail = [] if end_pose is None else transit_segments(tg, chosen[-1].end, end_pose, machine, step)
+    tail = [] if end_pose is None else setting.link(chosen[-1].end, end_pose)
     return leads, tail
 
 
@@ -559,17 +559,17 @@ def _ringed_route(
         ring_segments = list(ring_cp.segments)
         if first:
             start = _area_point(options.entry, ring_cp.start, tg)
-            lead = transit_segments(tg, start, ring_cp.start, machine, step) if start else []
-            link = transit_segments(tg, ring_cp.end, segments[0].start, machine, step)
+            lead = setting.link(start, ring_cp.start) if start else []
+            link = setting.link(ring_cp.end, segments[0].start)
             return (
                 [ring_cp, *chosen],
                 lead + ring_segments + link + segments,
                 counts,
                 f"rings+{strategy}",
             )
-        link = transit_segments(tg, segments[-1].end, ring_cp.start, machine, step)
+        link = setting.link(segments[-1].end, ring_cp.start)
         end = _area_point(options.exit, ring_cp.end, tg)
-        tail = transit_segments(tg, ring_cp.end, end, machine, step) if end else []
+        tail = setting.link(ring_cp.end, end) if end else []
         return (
             [*chosen, ring_cp],
             segments + link + ring_segments + tail,
@@ -581,18 +581,13 @@ def _ringed_route(
 
 
 def _curved_candidate(
-    region: Polygon,
-    large: tuple[Polygon, ...],
-    machine: Machine,
-    options: CoverageOptions,
-    drive_region: Polygon,
-    small: tuple[Polygon, ...],
-    tg: TransitGraph,
-    step: float,
+    region: Polygon, large: tuple[Polygon, ...], setting: _Setting
 ) -> tuple[list[CellPlan], list[Segment], dict[str, float]] | None:
     """The whole area worked along offset curves of a smooth border (§3.4), when it has one."""
     from agriplan.coverage import obstacles as obst
 
+    machine, options, drive_region = setting.machine, setting.options, setting.drive_region
+    small, tg, step = setting.small, setting.tg, setting.step
     if large or region.interiors or _fixed_angle_given(options):
         return None
     border = find_smooth_border(region, min_radius_m=machine.turn_radius_m)
@@ -602,17 +597,15 @@ def _curved_candidate(
     if cp is None:
         return None
     if small:
-        cp = obst.bypass_small_obstacles(
-            cp, small, machine, drive_region, lambda a, b: transit_segments(tg, a, b, machine, step)
-        )
+        cp = obst.bypass_small_obstacles(cp, small, machine, drive_region, setting.link)
     cp, repaired = repair_manoeuvres(cp, tg, drive_region, machine, step)
     segments = list(cp.segments)
     start = _area_point(options.entry, cp.start, tg)
     if start is not None:
-        segments = transit_segments(tg, start, cp.start, machine, step) + segments
+        segments = setting.link(start, cp.start) + segments
     end = _area_point(options.exit, cp.end, tg)
     if end is not None:
-        segments = segments + transit_segments(tg, cp.end, end, machine, step)
+        segments = segments + setting.link(cp.end, end)
     return [cp], segments, {"repaired": float(repaired), "skipped": 0.0}
 
 
@@ -786,10 +779,10 @@ def plan_multicell(
     step = max(0.05, min(0.5, 0.25 * w, 0.25 * r if r > 0 else 0.5))
 
     tg = transit_graph(workable, 0.5 * w)
-    curved = _curved_candidate(region_poly, large, machine, options, drive_region, small, tg, step)
     setting = _Setting(
         fixed, machine, options, drive_region, workable, small, ways_per_cell, tg, step
     )
+    curved = _curved_candidate(region_poly, large, setting)
     deadline = t0 + FALLBACK_SHARE * effort_s
 
     def ringed() -> Candidate | None:

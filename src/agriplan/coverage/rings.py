@@ -20,7 +20,7 @@ from shapely.geometry.polygon import orient
 
 from agriplan.coverage.cells import polygons_of
 from agriplan.coverage.curved import drive_tracks, plan_cost, ring_from
-from agriplan.coverage.headlands import rounded_pass, within_offset
+from agriplan.coverage.headlands import offset_pass
 from agriplan.coverage.transit import TransitGraph
 from agriplan.coverage.types import CellPlan, Objective, Strategy, TrackRole
 from agriplan.machine import Machine
@@ -34,7 +34,7 @@ def field_rings(region: Polygon, machine: Machine, passes: int) -> list[LineStri
     """Closed headland passes round ``region`` at offsets ``(k + 0.5) * w``.
 
     Each is the border at its offset with its corners rounded to the turning radius
-    (:func:`agriplan.coverage.headlands.rounded_pass`). Where a narrow neck splits the offset
+    (:func:`agriplan.coverage.headlands.offset_pass`). Where a narrow neck splits the offset
     area, each part gets its own pass, and a part too narrow for a pass at some offset gets
     none there (its cells are then worked by tracks alone). The passes run counter-clockwise
     and come part by part (the largest first), outermost first within a part. ``region`` has
@@ -48,11 +48,7 @@ def field_rings(region: Polygon, machine: Machine, passes: int) -> list[LineStri
         core = region.buffer(-(offset + r), join_style="mitre", mitre_limit=10.0)
         level = []
         for piece in polygons_of(core, min_area_m2=1e-9):
-            poly = (
-                within_offset(rounded_pass(piece, r, offset, region), region, offset)
-                if r > 0
-                else piece
-            )
+            poly = offset_pass(piece, region, r, offset)
             if isinstance(poly, Polygon) and not poly.is_empty and poly.area > w * w:
                 level.append((k, orient(poly, 1.0)))
         if not level:
