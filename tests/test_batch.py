@@ -161,6 +161,13 @@ def test_cli_end_overlap_reaches_every_plan(register_file, seen_options):
     assert [r["status"] for r in json.loads(result.stdout)] == ["planned", "planned"]
     assert [o.end_overlap for o in seen_options] == [0.5, 0.5]
     assert all(o.effort_s is not None for o in seen_options)
+    assert all(o.mop_up for o in seen_options)
+
+
+def test_cli_no_mop_up_reaches_every_plan(register_file, seen_options):
+    result = _batch_cover(register_file, "--no-mop-up", "--json")
+    assert result.exit_code == 0, result.output
+    assert [o.mop_up for o in seen_options] == [False, False]
 
 
 def test_cli_options_reach_worker_processes(register_file):

@@ -249,3 +249,22 @@ def test_cover_end_overlap_outside_zero_to_one_is_one_clear_line(field_file, sha
     assert res.exit_code != 0
     assert "--end-overlap must be a share between 0 and 1" in res.output
     assert "Traceback" not in res.output
+
+
+def test_cover_no_mop_up_leaves_the_gaps(tmp_path) -> None:
+    import geopandas as gpd
+    from shapely import affinity
+    from shapely.geometry import Polygon
+
+    # a notched field: its cells leave wedges that mop-up passes work
+    path = tmp_path / "notch.geojson"
+    notch = Polygon([(0, 0), (140, 0), (140, 90), (80, 90), (70, 40), (60, 90), (0, 90)])
+    gpd.GeoDataFrame(
+        {"id": [1]}, geometry=[affinity.translate(notch, 500_000, 6e6)], crs=32632
+    ).to_file(path)
+    args = ["cover", str(path), "--width", "3", "--turn-radius", "5", "--reproducible"]
+    mopped = runner.invoke(app, [*args, "--json"])
+    bare = runner.invoke(app, [*args, "--no-mop-up", "--json"])
+    assert mopped.exit_code == 0 and bare.exit_code == 0, mopped.output + bare.output
+    a, b = json.loads(mopped.stdout), json.loads(bare.stdout)
+    assert a["coverage_ratio"] > b["coverage_ratio"] + 0.003

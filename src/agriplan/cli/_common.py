@@ -215,9 +215,19 @@ EndOverlapOpt = Annotated[
 ]
 
 
-def planning_options(reproducible: bool, end_overlap: float) -> dict[str, Any]:
-    """The coverage options ``--reproducible`` and ``--end-overlap`` set, as keywords of
-    :class:`~agriplan.coverage.CoverageOptions` (the share checked)."""
+MopUpOpt = Annotated[
+    bool,
+    typer.Option(
+        "--mop-up/--no-mop-up",
+        help="After the route, work the larger gaps it leaves (wedges between cells, corners "
+        "of odd parts) with straight passes where a drivable transit reaches them.",
+    ),
+]
+
+
+def planning_options(reproducible: bool, end_overlap: float, mop_up: bool) -> dict[str, Any]:
+    """The coverage options ``--reproducible``, ``--end-overlap`` and ``--mop-up`` set, as
+    keywords of :class:`~agriplan.coverage.CoverageOptions` (the share checked)."""
     from agriplan.coverage.types import DEFAULT_EFFORT_S
 
     if not 0.0 <= end_overlap <= 1.0:
@@ -225,7 +235,11 @@ def planning_options(reproducible: bool, end_overlap: float) -> dict[str, Any]:
             f"--end-overlap must be a share between 0 and 1 (1 leaves no gap at the track "
             f"ends, 0 no overlap), got {end_overlap}"
         )
-    return {"effort_s": None if reproducible else DEFAULT_EFFORT_S, "end_overlap": end_overlap}
+    return {
+        "effort_s": None if reproducible else DEFAULT_EFFORT_S,
+        "end_overlap": end_overlap,
+        "mop_up": mop_up,
+    }
 
 
 EnergyOpt = Annotated[

@@ -31,6 +31,7 @@ def cover_all(
     reverse: _common.ReverseOpt = None,
     reproducible: _common.ReproducibleOpt = False,
     end_overlap: _common.EndOverlapOpt = 1.0,
+    mop_up: _common.MopUpOpt = True,
     where: WhereOpt = None,
     min_area: Annotated[
         float,
@@ -76,7 +77,7 @@ def cover_all(
     if min_area < 0:
         raise InvalidInputError(f"--min-area must be 0 or more hectares, got {min_area}")
     machine = _common.machine_from_options(width, turn_radius, machine_file, can_reverse=reverse)
-    options = CoverageOptions(**_common.planning_options(reproducible, end_overlap))
+    options = CoverageOptions(**_common.planning_options(reproducible, end_overlap, mop_up))
     fields = _common.load_fields(field_file, crs=crs, repair=repair)
     chosen = select_fields(fields, where=_common.parse_where(where) or None, label=str(field_file))
     chosen = [(i, f) for i, f in chosen if f.area_ha >= min_area]

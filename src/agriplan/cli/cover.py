@@ -135,6 +135,7 @@ def cover(
     ] = False,
     reproducible: _common.ReproducibleOpt = False,
     end_overlap: _common.EndOverlapOpt = 1.0,
+    mop_up: _common.MopUpOpt = True,
     machine_file: MachineFileOpt = None,
     index: IndexOpt = None,
     id_: IdOpt = None,
@@ -201,7 +202,7 @@ def cover(
         exit=to_plan(exit_, "--exit") if exit_ else None,
         allow_outside=allow_outside,
         square_corners=not round_corners,
-        **_common.planning_options(reproducible, end_overlap),
+        **_common.planning_options(reproducible, end_overlap, mop_up),
     )
     plan = plan_coverage(field, machine, options)
     if output is not None:

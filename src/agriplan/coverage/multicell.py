@@ -65,6 +65,7 @@ from agriplan.coverage.driving import (
 )
 from agriplan.coverage.headlands import auto_headland_passes
 from agriplan.coverage.metrics import compute_metrics
+from agriplan.coverage.mopup import mop_up
 from agriplan.coverage.rings import field_rings, inner_area, ring_plan
 from agriplan.coverage.shuttle import long_axis
 from agriplan.coverage.transit import TransitGraph, transit_graph
@@ -839,6 +840,10 @@ def plan_multicell(
     skipped = float(counts.get("skipped", 0.0))
     mending = mending_budget(t0 + MENDING_SHARE * effort_s)
     segments = make_drivable(segments, tg, machine, step, budget_s=mending)
+    if options.mop_up:
+        segments = mop_up(
+            segments, workable, tg.free, w, r, setting.link, back_to_end=options.exit is not None
+        )
 
     check = check_plan(field, machine, segments)
     problems = check.problems(field)

@@ -245,6 +245,10 @@ class CoverageOptions:
         where its far corner meets the headland and leaves no gap; 0.5 ends it at its centre
         line (small gaps and overlaps alike); 0 ends it where its near corner does and works
         no ground twice there (small gaps instead).
+    mop_up : bool
+        After the route, work the larger gaps it leaves (wedges between cells, corners of odd
+        parts) with straight passes where a drivable transit reaches them
+        (:mod:`agriplan.coverage.mopup`); False leaves them.
     """
 
     headland_passes: int | None = None
@@ -268,6 +272,7 @@ class CoverageOptions:
     square_corners: bool = True
     effort_s: float | None = DEFAULT_EFFORT_S
     end_overlap: float = 1.0
+    mop_up: bool = True
 
     def __reduce__(self) -> tuple[type[CoverageOptions], tuple[object, ...]]:
         """Pickled with the edge costs as a plain dict (a read-only view is not picklable), so
@@ -344,6 +349,8 @@ class CoverageOptions:
                 f"end_overlap must be a share between 0 and 1 (1 leaves no gap at the track "
                 f"ends, 0 no overlap), got {self.end_overlap!r}"
             )
+        if not isinstance(self.mop_up, bool):
+            raise InvalidInputError(f"mop_up must be true or false, got {self.mop_up!r}")
         if not (math.isfinite(self.ordering_time_limit_s) and self.ordering_time_limit_s > 0):
             raise InvalidInputError(
                 f"ordering_time_limit_s must be > 0 seconds, got {self.ordering_time_limit_s!r}"

@@ -1,0 +1,239 @@
+"""Mop-up: extra straight passes over the ground a route leaves unworked.
+
+Narrow wedges between cells, strips a cell's tracks stop short of and corners of odd parts
+stay unworked after the cells are planned. Where such a gap is big enough, a straight pass
+along its long axis, kept where the whole working width stays inside the field and off the
+obstacles, works most of it. The passes are chained after the route with drivable transits
+(greedy nearest first) and the route comes back to its own end when the field has an exit.
+
+Lengths in metres, areas in square metres, headings in radians counter-clockwise from east.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from shapely.geometry import LineString, Polygon
+from shapely.geometry.base import BaseGeometry
+
+from agriplan.coverage.cells import polygons_of
+from agriplan.coverage.drivable import sharp_corners
+from agriplan.coverage.metrics import robust_union, swept_area
+from agriplan.coverage.types import Pose, Segment, SegmentKind
+from agriplan.errors import UnreachableError
+
+__all__ = ["gap_passes", "mop_up"]
+
+Link = Callable[[Pose, Pose], list[Segment]]
+"""A transit from one pose to another."""
+
+MIN_GAIN_WIDTHS2 = 0.5
+"""A mop-up pass must work at least this many square widths of unworked ground (4.5 m² for a
+3 m implement): smaller gaps are not worth a transit."""
+MIN_EFFICIENCY = 0.2
+"""A mop-up pass must work unworked ground over at least this share of the area it sweeps."""
+_MIN_PASS_M = 0.5
+_STEP_M = 0.25
+"""Sampling step along a pass, metres."""
+_CROSS = 7
+"""Samples across the working width."""
+_BRIDGE = 8
+"""Samples of worked ground (2 m) a pass runs across between two unworked stretches."""
+
+
+def _axis(piece: Polygon) -> np.ndarray:
+    """Unit vector along the longer side of the piece's minimum rotated rectangle."""
+    xy = np.asarray(piece.minimum_rotated_rectangle.exterior.coords)
+    sides = np.diff(xy[:3], axis=0)
+    long = sides[int(np.argmax(np.hypot(*sides.T)))]
+    return long / np.hypot(*long)
+
+
+def _intervals(line: LineString, free: BaseGeometry) -> list[LineString]:
+    """The pieces of ``line`` inside ``free``."""
+    inside = line.intersection(free)
+    parts = getattr(inside, "geoms", [inside])
+    return [g for g in parts if isinstance(g, LineString) and not g.is_empty]
+
+
+@dataclass(frozen=True)
+class Pass:
+    """A mop-up pass from ``a`` to ``b`` (x, y arrays, metres) that works ``gain_m2`` of
+    unworked ground."""
+
+    a: np.ndarray
+    b: np.ndarray
+    gain_m2: float
+
+    def driven(self, forward: bool) -> Segment:
+        """The pass as a work segment, driven from ``a`` (forward) or from ``b``."""
+        a, b = (self.a, self.b) if forward else (self.b, self.a)
+        h = math.atan2(b[1] - a[1], b[0] - a[0])
+        return Segment(SegmentKind.WORK, LineString([a, b]), h, h, True, False, None, "mop-up")
+
+
+def _runs(mask: np.ndarray, bridge: int) -> list[tuple[int, int]]:
+    """Index ranges [i, j) of the True runs of ``mask``, across False gaps up to ``bridge``."""
+    idx = np.flatnonzero(mask)
+    if len(idx) == 0:
+        return []
+    breaks = np.flatnonzero(np.diff(idx) > bridge + 1)
+    starts = np.r_[idx[0], idx[breaks + 1]]
+    stops = np.r_[idx[breaks], idx[-1]] + 1
+    return list(zip(starts.tolist(), stops.tolist(), strict=True))
+
+
+def _passes_along(
+    piece: Polygon,
+    gaps: BaseGeometry,
+    free: BaseGeometry,
+    d: np.ndarray,
+    width_m: float,
+    min_gain_m2: float,
+) -> list[Pass]:
+    """Passes along direction ``d`` over ``piece``, one working width apart across it."""
+    n = np.array([-d[1], d[0]])
+    xy = np.asarray(piece.exterior.coords)
+    along, across = xy @ d, xy @ n
+    lo, hi = float(across.min()), float(across.max())
+    count = max(1, math.ceil((hi - lo) / width_m))
+    offsets = (lo + hi) / 2 + (np.arange(count) - (count - 1) / 2) * width_m
+    t = np.arange(float(along.min()) - width_m, float(along.max()) + width_m, _STEP_M)
+    t += 0.5 * _STEP_M  # the centres of steps along the line
+    s = (np.arange(_CROSS) + 0.5) / _CROSS - 0.5
+    out: list[Pass] = []
+    for c in offsets:
+        line = LineString([c * n + t[0] * d, c * n + t[-1] * d])
+        for part in _intervals(line, free):
+            p0, p1 = np.asarray(part.coords)[[0, -1]]
+            u0, u1 = sorted((float(p0 @ d), float(p1 @ d)))
+            tt = t[(t >= u0) & (t <= u1)]
+            if len(tt) < 2:
+                continue
+            pts = c * n + tt[:, None, None] * d + (s * width_m)[None, :, None] * n
+            inside = shapely.contains_xy(gaps, pts[..., 0], pts[..., 1]).mean(axis=1)
+            for i, j in _runs(inside >= MIN_EFFICIENCY, _BRIDGE):
+                a = max(u0, float(tt[i]) - 0.5 * _STEP_M)
+                b = min(u1, float(tt[j - 1]) + 0.5 * _STEP_M)
+                if b - a < _MIN_PASS_M:
+                    continue
+                line = LineString([c * n + a * d, c * n + b * d])
+                gain = float(line.buffer(0.5 * width_m, cap_style="flat").intersection(gaps).area)
+                if gain >= min_gain_m2:
+                    out.append(Pass(c * n + a * d, c * n + b * d, gain))
+    return out
+
+
+def gap_passes(
+    gaps: BaseGeometry, free: BaseGeometry, width_m: float, min_gain_m2: float
+) -> list[Pass]:
+    """Straight passes over the unworked ``gaps``.
+
+    Each gap of at least ``min_gain_m2`` gets passes one working width apart across it, along
+    its long axis or across it, whichever works more. A pass runs where its reference point may
+    drive (``free``) and unworked ground fills at least :data:`MIN_EFFICIENCY` of its width
+    (shorter breaks bridged), and is kept if it works at least ``min_gain_m2``.
+    """
+    out: list[Pass] = []
+    shapely.prepare(free)
+    shapely.prepare(gaps)
+    for piece in polygons_of(gaps, min_area_m2=min_gain_m2):
+        d = _axis(piece)
+        ways = [
+            _passes_along(piece, gaps, free, axis, width_m, min_gain_m2)
+            for axis in (d, np.array([-d[1], d[0]]))
+        ]
+        out.extend(max(ways, key=lambda way: sum(p.gain_m2 for p in way)))
+    return out
+
+
+def _end_pose(seg: Segment) -> Pose:
+    x, y = seg.geometry.coords[-1]
+    return Pose(x, y, seg.end_heading)
+
+
+def _leg(
+    here: Segment, p: Pass, forward: bool, link: Link, radius_m: float
+) -> list[Segment] | None:
+    """The transit from the end of ``here`` into pass ``p`` and the pass, if they drive
+    without a sharp corner."""
+    work = p.driven(forward)
+    x, y = work.geometry.coords[0]
+    try:
+        lead = link(_end_pose(here), Pose(x, y, work.start_heading))
+    except UnreachableError:
+        return None
+    return None if sharp_corners([here, *lead, work], radius_m) else [*lead, work]
+
+
+def _back(here: Segment, end: Pose, link: Link, radius_m: float) -> list[Segment] | None:
+    """A transit from the end of ``here`` to the point of ``end`` that drives without a sharp
+    corner, arriving with ``end``'s heading, the heading straight from ``here``, or ``here``'s
+    own (the end is a point: any heading does)."""
+    start = _end_pose(here)
+    toward = math.atan2(end.y - start.y, end.x - start.x)
+    for heading in (end.heading, toward, start.heading):
+        try:
+            back = link(start, Pose(end.x, end.y, heading))
+        except UnreachableError:
+            continue
+        if not sharp_corners([here, *back], radius_m):
+            return back
+    return None
+
+
+def mop_up(
+    segments: Sequence[Segment],
+    workable: BaseGeometry,
+    free: BaseGeometry,
+    width_m: float,
+    radius_m: float,
+    link: Link,
+    *,
+    back_to_end: bool,
+) -> list[Segment]:
+    """The route followed by mop-up passes over the ground it leaves unworked.
+
+    The passes (:func:`gap_passes`) are taken nearest first from the route's end, each driven
+    the way round whose transit has no sharp corner (else left out); ``link`` joins two poses
+    with a transit and may raise :class:`~agriplan.errors.UnreachableError` (that pass is left
+    out too). With ``back_to_end`` (the field has an exit) the passes come after the route's
+    last work and before its transit to the exit, the route ending where it did; the last
+    passes are dropped until the transit to the exit drives without a sharp corner.
+    """
+    route = list(segments)
+    worked = [i for i, s in enumerate(route) if s.tool_on]
+    if not worked:
+        return route
+    covered = robust_union(swept_area([route[i] for i in worked], width_m))
+    gaps = workable.difference(covered)
+    todo = gap_passes(gaps, free, width_m, MIN_GAIN_WIDTHS2 * width_m**2)
+    end = _end_pose(route[-1])
+    # with an exit, the passes come before the route's last transit (to the exit)
+    body = route[: worked[-1] + 1] if back_to_end else route
+    legs: list[list[Segment]] = []
+    while todo:
+        here = legs[-1][-1] if legs else body[-1]
+        x, y = here.geometry.coords[-1]
+        d0 = np.array([math.hypot(p.a[0] - x, p.a[1] - y) for p in todo])
+        d1 = np.array([math.hypot(p.b[0] - x, p.b[1] - y) for p in todo])
+        k = int(np.argmin(np.minimum(d0, d1)))
+        p = todo.pop(k)
+        first = bool(d0[k] <= d1[k])
+        leg = _leg(here, p, first, link, radius_m) or _leg(here, p, not first, link, radius_m)
+        if leg is not None:
+            legs.append(leg)
+    if back_to_end:
+        while legs:
+            back = _back(legs[-1][-1], end, link, radius_m)
+            if back is not None:
+                legs.append(back)
+                break
+            legs.pop()
+        if not legs:
+            return route
+    return body + [s for leg in legs for s in leg]

@@ -1,0 +1,115 @@
+"""Tests of agriplan.coverage.mopup: straight passes over the ground a route leaves unworked."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from shapely import union_all
+from shapely.affinity import rotate
+from shapely.geometry import Polygon, box
+
+from agriplan.coverage import CoverageOptions, plan_coverage
+from agriplan.coverage.check import check_plan
+from agriplan.coverage.drivable import sharp_corners
+from agriplan.coverage.mopup import gap_passes
+from agriplan.coverage.transit import transit_graph
+from agriplan.errors import InvalidInputError
+from agriplan.geo.field import Field
+from agriplan.machine import Machine
+
+from .checks import assert_path_continuous, covered_ratio
+
+M = Machine(width_m=3.0, turn_radius_m=5.0)
+# a field with a notch: its cells leave wedges by the notch a straight pass reaches
+NOTCH = Field(Polygon([(0, 0), (140, 0), (140, 90), (80, 90), (70, 40), (60, 90), (0, 90)]))
+PLAN = CoverageOptions(effort_s=None)
+
+
+def test_a_strip_gets_one_pass_along_it() -> None:
+    field = box(0, 0, 100, 60)
+    free = transit_graph(field, 1.5).free
+    gap = box(10, 20, 60, 22)
+    (p,) = gap_passes(gap, free, 3.0, 4.5)
+    assert abs(p.a[1] - 21.0) < 1e-6 and abs(p.b[1] - 21.0) < 1e-6
+    assert abs(abs(p.b[0] - p.a[0]) - 50.0) < 0.5
+    assert p.gain_m2 == pytest.approx(100.0, rel=0.05)
+
+
+def test_a_small_gap_gets_no_pass() -> None:
+    free = transit_graph(box(0, 0, 100, 60), 1.5).free
+    assert gap_passes(box(30, 30, 32, 32), free, 3.0, 4.5) == []
+
+
+def test_a_gap_beyond_the_implement_reach_gets_no_pass() -> None:
+    # unworked ground 1 m from the border: no pass 3 m wide fits over it
+    field = box(0, 0, 100, 60)
+    free = transit_graph(field, 1.5).free
+    assert gap_passes(box(10, 0, 60, 1), free, 3.0, 4.5) == []
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    st.floats(40, 150),
+    st.floats(30, 90),
+    st.lists(
+        st.tuples(st.floats(0, 1), st.floats(0, 1), st.floats(1, 30), st.floats(0.5, 8)),
+        min_size=1,
+        max_size=5,
+    ),
+    st.floats(0, math.pi),
+)
+def test_passes_stay_where_the_implement_fits(
+    w: float, h: float, rects: list[tuple[float, float, float, float]], tilt: float
+) -> None:
+    field = rotate(box(0, 0, w, h), tilt, use_radians=True, origin=(0, 0))
+    free = transit_graph(field, 1.5).free
+    rects_union = union_all([box(fx * w, fy * h, fx * w + a, fy * h + b) for fx, fy, a, b in rects])
+    gaps = field.intersection(rotate(rects_union, tilt, use_radians=True, origin=(0, 0)))
+    for p in gap_passes(gaps, free, 3.0, 4.5):
+        swept = p.driven(True).geometry.buffer(1.5, cap_style="flat")
+        assert swept.difference(field).area < 1e-6
+        assert p.gain_m2 <= swept.intersection(gaps).area * 1.05 + 1.0
+
+
+@pytest.fixture(scope="module")
+def notch_plans():
+    return (
+        plan_coverage(NOTCH, M, CoverageOptions(effort_s=None, mop_up=False)),
+        plan_coverage(NOTCH, M, PLAN),
+    )
+
+
+def test_mop_up_works_more_and_stays_safe(notch_plans) -> None:
+    bare, mopped = notch_plans
+    passes = [s for s in mopped.segments if s.label == "mop-up"]
+    assert passes and all(s.tool_on for s in passes)
+    # grid oracle, independent of the planner's metrics
+    assert covered_ratio(mopped, step=0.5) > covered_ratio(bare, step=0.5) + 0.003
+    assert mopped.metrics.coverage_ratio > bare.metrics.coverage_ratio + 0.003
+    assert check_plan(NOTCH, M, mopped.segments).problems(NOTCH) == []
+    assert mopped.metrics.outside_area_m2 < 1e-3
+    assert len(sharp_corners(mopped.segments, M.turn_radius_m)) <= len(
+        sharp_corners(bare.segments, M.turn_radius_m)
+    )
+    assert_path_continuous(mopped.segments, tol=1e-6)
+    # the route before the passes is the plan without them
+    head = mopped.segments[: len(bare.segments)]
+    assert [s.geometry.coords[0] for s in head] == [s.geometry.coords[0] for s in bare.segments]
+
+
+def test_mop_up_comes_back_to_the_exit() -> None:
+    options = CoverageOptions(effort_s=None, exit=(135.0, 5.0))
+    plan = plan_coverage(NOTCH, M, options)
+    assert any(s.label == "mop-up" for s in plan.segments)
+    x, y = plan.segments[-1].geometry.coords[-1]
+    bare = plan_coverage(NOTCH, M, CoverageOptions(effort_s=None, exit=(135.0, 5.0), mop_up=False))
+    assert (x, y) == pytest.approx(bare.segments[-1].geometry.coords[-1], abs=1e-6)
+    assert_path_continuous(plan.segments, tol=1e-6)
+
+
+def test_mop_up_must_be_a_boolean() -> None:
+    with pytest.raises(InvalidInputError, match="mop_up"):
+        CoverageOptions(mop_up="yes")  # type: ignore[arg-type]
