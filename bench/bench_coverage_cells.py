@@ -4,7 +4,8 @@ Plans each LPIS parcel of ``../shared/data/fields/lpis/*_epsg*.geojson`` of at l
 (Dutch landscape elements, which are hedges and not fields, left out) with
 :func:`agriplan.coverage.planner.plan_coverage`, width 3 m, turning radius 5 m, and prints per
 group (single cell, non-convex, with holes) the medians and worst cases of coverage of the
-workable area, overlap, non-working length, cells and planning time, and the failures. A parcel
+workable area (beside the bound of :mod:`agriplan.coverage.bounds`: the most any plan can
+work), overlap, non-working length, cells and planning time, and the failures. A parcel
 ending in an :class:`InfeasiblePlanError` that says no drivable plan exists is listed apart; any
 other error (an unsafe plan refused included) is a failure, and so is a returned plan that fails
 :func:`agriplan.coverage.check.check_plan` (``unsafe``: the single-cell path of
@@ -123,6 +124,7 @@ def _plan_one(
         rec["status"] = "failed"
         rec["error"] = f"{type(err).__name__}: {err}"
         return rec
+    from agriplan.coverage.bounds import coverage_bound
     from agriplan.coverage.check import check_plan
 
     problems = check_plan(field, machine, plan.segments).problems(field)
@@ -131,6 +133,7 @@ def _plan_one(
         status="unsafe" if problems else "ok",
         error="returned unchecked: " + "; ".join(problems) if problems else "",
         coverage=m.coverage_ratio,
+        bound=coverage_bound(field, machine).ratio,
         overlap=m.overlap_area_m2 / m.field_area_m2,
         nonworking=m.nonworking_length_m,
         outside=m.outside_area_m2,
@@ -194,6 +197,7 @@ def main() -> int:
     groups = ["single cell", "non-convex", "with holes"]
     print(
         f"\n{'group':<12} {'n':>3} {'fail':>4} {'infeas':>6} | {'coverage med/min':>17} | "
+        f"{'bound med/min':>13} | "
         f"{'overlap % med/max':>17} | {'non-work m med/max':>19} | {'cells med/max':>13} | "
         f"{'time s med/max':>14} | {'outside m2 max':>14} | {'in obstacle m max':>17}"
     )
@@ -212,7 +216,8 @@ def main() -> int:
 
         print(
             f"{group:<12} {len(recs):>3} {len(failed):>4} {len(infeasible):>6} | "
-            f"{col('coverage', 'min', 100, '.2f'):>17} | {col('overlap', 'max', 100, '.2f'):>17} | "
+            f"{col('coverage', 'min', 100, '.2f'):>17} | {col('bound', 'min', 100, '.2f'):>13} | "
+            f"{col('overlap', 'max', 100, '.2f'):>17} | "
             f"{col('nonworking', 'max', 1, '.0f'):>19} | {col('cells', 'max', 1, '.0f'):>13} | "
             f"{col('time', 'max', 1, '.2f'):>14} | "
             f"{max([float(r['outside']) for r in ok], default=0):>14.2f} | "  # type: ignore[arg-type]
@@ -230,10 +235,16 @@ def main() -> int:
         f"than the implement): {len(left)}, at most {max(left, default=0):.0f} m2"
     )
     below = [r for r in ok if float(r["coverage"]) < 0.99]  # type: ignore[arg-type]
-    print(f"\nparcels below 99 % coverage: {len(below)} of {len(ok)} planned; the ten lowest:")
+    capped = [r for r in ok if float(r["bound"]) < 0.99]  # type: ignore[arg-type]
+    print(
+        f"\nparcels below 99 % coverage: {len(below)} of {len(ok)} planned; on {len(capped)} of "
+        f"them no plan can reach 99 % (bound: what the implement's width reaches inside the "
+        f"field, less the corner tips a forward-only machine cannot reach). The ten lowest:"
+    )
     for r in sorted(below, key=lambda r: float(r["coverage"]))[:10]:  # type: ignore[arg-type]
         print(
             f"  {r['name']:<28} {r['group']:<12} {100 * float(r['coverage']):6.2f} %  "  # type: ignore[arg-type]
+            f"(bound {100 * float(r['bound']):6.2f} %)  "  # type: ignore[arg-type]
             f"{r['cells']} cells  {float(r['time']):.2f} s"  # type: ignore[arg-type]
         )
     print("the five slowest:")

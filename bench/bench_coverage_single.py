@@ -7,7 +7,8 @@ planning time beside the same figures for a plain boustrophedon order along the 
 (same planner, ``edge`` = longest edge, ``ordering = boustrophedon``) computed in the same run.
 A parcel the planner refuses (``InfeasiblePlanError``: somewhere no manoeuvre fits inside the
 boundary) is counted apart and left out of the medians; the baseline may sweep outside
-(``allow_outside``), and its area outside is one of the figures.
+(``allow_outside``), and its area outside is one of the figures. Beside them, the coverage
+bound of :mod:`agriplan.coverage.bounds` (the most any plan can work with that machine).
 
 ``--end-overlap S`` plans both with that share of an oblique track end over the headland.
 
@@ -53,12 +54,26 @@ def longest_edge(f) -> int:
 
 def run(fields, machine, repeats: int, end_overlap: float = 1.0) -> dict[str, list[float]]:
     from agriplan.coverage import CoverageOptions, plan_coverage
+    from agriplan.coverage.bounds import coverage_bound
     from agriplan.errors import InfeasiblePlanError
 
     rows: dict[str, list[float]] = {"refused": []}
     rows |= {
         k: []
-        for k in ("cov", "cov_b", "ovl", "ovl_b", "nw", "nw_b", "t", "t_b", "out", "out_b", "cells")
+        for k in (
+            "cov",
+            "cov_b",
+            "bound",
+            "ovl",
+            "ovl_b",
+            "nw",
+            "nw_b",
+            "t",
+            "t_b",
+            "out",
+            "out_b",
+            "cells",
+        )
     }
     for f in fields:
         times = []
@@ -86,6 +101,7 @@ def run(fields, machine, repeats: int, end_overlap: float = 1.0) -> dict[str, li
         area = m.field_area_m2
         rows["cov"].append(m.coverage_ratio)
         rows["cov_b"].append(b.coverage_ratio)
+        rows["bound"].append(coverage_bound(f, machine).ratio)
         rows["ovl"].append(m.overlap_area_m2 / area)
         rows["ovl_b"].append(b.overlap_area_m2 / area)
         rows["nw"].append(m.nonworking_length_m)
@@ -162,6 +178,13 @@ def main() -> int:
         print(
             f"  coverage >= 99.5 % on {(np.array(rows['cov']) >= 0.995).sum()}/{len(rows['cov'])}; "
             f"max area outside {max(rows['out']):.3f} m2; max planning time {max(rows['t']):.3f} s"
+        )
+        bound = np.array(rows["bound"])
+        print(
+            f"  bound (what the implement's width reaches inside the field, less the corner tips "
+            f"a forward-only machine cannot reach): median {100 * np.median(bound):.2f} %, "
+            f">= 99.5 % on {(bound >= 0.995).sum()}/{len(bound)}; coverage / bound median "
+            f"{np.median(np.array(rows['cov']) / bound):.4f}"
         )
     return 0
 

@@ -69,8 +69,11 @@ def test_reachable_area_leaves_out_corners_and_a_narrow_arm() -> None:
 def test_bound_is_the_reachable_ground_less_the_tips() -> None:
     field = Field(box(0, 0, 100, 100))
     b = coverage_bound(field, FWD)
-    # the opening's corners (radius 1.5) lie inside the tips (radius 6.5): not counted twice
-    assert b.bound_m2 == pytest.approx(1e4 - b.tips_m2, rel=1e-6)
+    # two of the four tips count (a route may start in one and end in another); the
+    # opening's corners (radius 1.5) lie inside the tips (radius 6.5): not counted twice
+    corners = 4 * _tip_area(1.5, math.pi / 2)
+    assert b.tips_m2 == pytest.approx(4 * _tip_area(6.5, math.pi / 2), rel=5e-3)
+    assert b.bound_m2 == pytest.approx(1e4 - b.tips_m2 / 2 - corners / 2, rel=1e-5)
     assert coverage_bound(field, REV).bound_m2 == pytest.approx(b.reachable_m2)
 
 

@@ -6,6 +6,7 @@ import itertools
 import math
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry import LineString
@@ -163,3 +164,27 @@ def test_a_narrow_neck_planned_across_is_planned_lengthwise_instead() -> None:
     assert sharp_corners(chosen.segments, 5.0) == []
     assert abs(math.cos(chosen.angle_rad)) < 1e-6  # along the neck
     assert cell_choice.covered_area([chosen], neck, 3.0) > 0.95 * neck.area
+
+
+def test_a_direct_transit_is_one_manoeuvre_or_unreachable() -> None:
+    from shapely.geometry import box
+
+    from agriplan.coverage.driving import transit_segments
+    from agriplan.coverage.transit import transit_graph
+    from agriplan.coverage.types import Pose
+    from agriplan.errors import UnreachableError
+    from agriplan.machine import Machine
+
+    machine = Machine(3.0, 5.0)
+    # room beyond the track ends: a U-turn of R = 5 m fits, in one manoeuvre
+    tg = transit_graph(box(-20, -12, 70, 15), 1.5)
+    a, b = Pose(50.0, 0.0, 0.0), Pose(50.0, 10.0, math.pi)
+    segs = transit_segments(tg, a, b, machine, 0.5, direct=True)
+    assert {s.label for s in segs} == {"u"}
+    assert math.dist(segs[-1].geometry.coords[-1], (50.0, 10.0)) < 1e-9
+    assert sharp_corners(segs, 5.0) == []
+    # a wall 2 m beyond the ends: no manoeuvre of the radius fits there
+    tight = transit_graph(box(-20, -12, 52, 15), 1.5)
+    with pytest.raises(UnreachableError):
+        transit_segments(tight, a, b, machine, 0.5, direct=True)
+    assert transit_segments(tight, a, b, machine, 0.5)  # the plain transit still goes

@@ -11,7 +11,9 @@ Two bounds, both independent of the planner:
   theta, the outer edge of the implement stays on or outside the circle of radius R + w/2
   tangent to both sides; the tip between that circle and the corner, (R + w/2)^2 (cot(theta/2)
   - (pi - theta)/2), stays unworked. Corners with a side shorter than the circle's tangent
-  point is far, and obstacles' corners, are left out (the bound stays a bound).
+  point is far, and obstacles' corners, are left out, and so are the two largest tips, where
+  a route may start and end (the bound stays a bound; on digitised borders, whose corners are
+  chains of short sides, it is a loose one).
 
 Areas in square metres, planning CRS.
 """
@@ -32,6 +34,8 @@ from agriplan.machine import Machine
 
 __all__ = ["CoverageBound", "corner_tips", "coverage_bound", "reachable_area"]
 
+ROUTE_ENDS = 2
+"""Tips a route may work all the same: where it starts and where it ends."""
 _QUAD_SEGS = 32
 _STRAIGHT_RAD = 1e-3
 
@@ -78,9 +82,10 @@ def _tip(
     return wedge.difference(Point(centre).buffer(r, quad_segs=_QUAD_SEGS))
 
 
-def _tips(field: Field, machine: Machine) -> BaseGeometry:
+def _tips(field: Field, machine: Machine) -> list[BaseGeometry]:
+    """The tip of each convex corner within the workable area, largest first."""
     if machine.can_reverse or machine.turn_radius_m <= 0:
-        return Polygon()
+        return []
     r = machine.turn_radius_m + 0.5 * machine.width_m
     ring = shapely.orient_polygons(field.boundary).exterior
     xy = np.asarray(ring.coords)[:-1]
@@ -96,9 +101,8 @@ def _tips(field: Field, machine: Machine) -> BaseGeometry:
         tip = _tip(b, -ab / la, bc / lc, (la, lc), r)
         if tip is not None and not tip.is_empty:
             tips.append(tip)
-    if not tips:
-        return Polygon()
-    return shapely.union_all(tips).intersection(field.workable)
+    inside = [t.intersection(field.workable) for t in tips]
+    return sorted((t for t in inside if not t.is_empty), key=lambda t: -t.area)
 
 
 def corner_tips(field: Field, machine: Machine) -> float:
@@ -108,7 +112,7 @@ def corner_tips(field: Field, machine: Machine) -> float:
 
     0 for a machine that may reverse or turns on the spot (R = 0)."""
     field, machine = _check(field, machine)
-    return float(_tips(field, machine).area)
+    return float(shapely.union_all(_tips(field, machine)).area)
 
 
 @dataclass(frozen=True)
@@ -124,7 +128,8 @@ class CoverageBound:
     tips_m2 : float
         Corner tips a forward-only machine cannot work (:func:`corner_tips`).
     bound_m2 : float
-        The reachable ground less the tips: no plan works more.
+        The reachable ground less the tips but the two largest (a route may start heading out
+        of one corner and end heading into another): no plan works more.
     """
 
     workable_m2: float
@@ -142,9 +147,11 @@ def coverage_bound(field: Field, machine: Machine) -> CoverageBound:
     """Upper bound of the coverage any plan reaches on ``field`` with ``machine``."""
     field, machine = _check(field, machine)
     opened, tips = _opened(field, machine), _tips(field, machine)
+    # a route may start in one tip (heading out of it) and end in another
+    unreachable = shapely.union_all(tips[ROUTE_ENDS:])
     return CoverageBound(
         workable_m2=float(field.workable.area),
         reachable_m2=float(opened.area),
-        tips_m2=float(tips.area),
-        bound_m2=float(opened.difference(tips).area),
+        tips_m2=float(shapely.union_all(tips).area),
+        bound_m2=float(opened.difference(unreachable).area),
     )

@@ -104,11 +104,14 @@ def _prepared_free(tg: TransitGraph) -> BaseGeometry:
 
 
 def transit_segments(
-    tg: TransitGraph, a: Pose, b: Pose, machine: Machine, step: float
+    tg: TransitGraph, a: Pose, b: Pose, machine: Machine, step: float, *, direct: bool = False
 ) -> list[Segment]:
     """Segments from pose ``a`` to pose ``b`` inside the free region (corners the turning
     radius cannot drive are left where no manoeuvre fits: :mod:`agriplan.coverage.drivable`
-    finds them)."""
+    finds them).
+
+    With ``direct`` only one manoeuvre of the turning radius (Dubins or Reeds-Shepp) joins
+    them, or :class:`~agriplan.errors.UnreachableError` is raised where none fits inside."""
     from agriplan.coverage.turns import connect
 
     r = machine.turn_radius_m
@@ -127,6 +130,8 @@ def transit_segments(
                 segs[-1] = _end_at(segs[-1], b)
                 segs[0] = _start_at(segs[0], a)
                 return segs
+        if direct:
+            raise UnreachableError("no single manoeuvre of the turning radius fits inside")
     line = shortest_transit(tg, (a.x, a.y), (b.x, b.y), turn_radius_m=r)
     if r > 0 and line.length > 1e-6:
         segs = drive_along(line, a, b, r, machine.can_reverse, fits, step)

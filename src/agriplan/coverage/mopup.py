@@ -12,6 +12,7 @@ Lengths in metres, areas in square metres, headings in radians counter-clockwise
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -195,13 +196,15 @@ def mop_up(
     link: Link,
     *,
     back_to_end: bool,
+    deadline: float = math.inf,
 ) -> list[Segment]:
     """The route followed by mop-up passes over the ground it leaves unworked.
 
     The passes (:func:`gap_passes`) are taken nearest first from the route's end, each driven
     the way round whose transit has no sharp corner (else left out); ``link`` joins two poses
     with a transit and may raise :class:`~agriplan.errors.UnreachableError` (that pass is left
-    out too). With ``back_to_end`` (the field has an exit) the passes come after the route's
+    out too). No pass is tried after ``deadline`` (a :func:`time.perf_counter` time). With
+    ``back_to_end`` (the field has an exit) the passes come after the route's
     last work and before its transit to the exit, the route ending where it did; the last
     passes are dropped until the transit to the exit drives without a sharp corner.
     """
@@ -216,7 +219,7 @@ def mop_up(
     # with an exit, the passes come before the route's last transit (to the exit)
     body = route[: worked[-1] + 1] if back_to_end else route
     legs: list[list[Segment]] = []
-    while todo:
+    while todo and time.perf_counter() < deadline:
         here = legs[-1][-1] if legs else body[-1]
         x, y = here.geometry.coords[-1]
         d0 = np.array([math.hypot(p.a[0] - x, p.a[1] - y) for p in todo])

@@ -105,6 +105,10 @@ of the planning time aimed at; the mending of sharp corners stops at :data:`MEND
 takes at most :data:`~agriplan.coverage.driving.DRIVABLE_BUDGET_S`), and the rest (ordering,
 transits, the check, the figures) completes the plan."""
 MENDING_SHARE = 0.85
+MOP_UP_SHARE = 0.95
+"""Mop-up passes (:mod:`agriplan.coverage.mopup`) are tried until this share of the planning time
+aimed at, and for at least :data:`MOP_UP_MIN_S` after the mending."""
+MOP_UP_MIN_S = 0.2
 RINGS_SOLIDITY = 0.97
 """A field without obstacles whose area is under this share of its convex hull's is planned,
 for a forward-only machine, with headland passes all round it and its inside cut into cells
@@ -254,6 +258,11 @@ class _Setting:
     def link(self, a: Pose, b: Pose) -> list[Segment]:
         """A transit from pose ``a`` to pose ``b``."""
         return transit_segments(self.tg, a, b, self.machine, self.step)
+
+    def reach(self, a: Pose, b: Pose) -> list[Segment]:
+        """A transit from pose ``a`` to pose ``b`` in one manoeuvre of the turning radius
+        (raises :class:`~agriplan.errors.UnreachableError` where none fits)."""
+        return transit_segments(self.tg, a, b, self.machine, self.step, direct=True)
 
 
 def _straight_route(
@@ -719,8 +728,10 @@ def plan_multicell(
     The planning time aimed at is ``options.effort_s``: fall-backs (re-planning badly covered
     cells, second ways, plans with fewer sharp corners) start only within its first
     :data:`FALLBACK_SHARE`, the mending of sharp corners stops at :data:`MENDING_SHARE` (at
-    most :data:`~agriplan.coverage.driving.DRIVABLE_BUDGET_S`); the plan is then completed and
-    checked (a large field may take longer). With ``effort_s`` None nothing stops early.
+    most :data:`~agriplan.coverage.driving.DRIVABLE_BUDGET_S`), mop-up passes at
+    :data:`MOP_UP_SHARE` (or :data:`MOP_UP_MIN_S` after the mending); the plan is then
+    completed and checked (a large field may take longer). With ``effort_s`` None nothing
+    stops early.
 
     Returns
     -------
@@ -842,7 +853,14 @@ def plan_multicell(
     segments = make_drivable(segments, tg, machine, step, budget_s=mending)
     if options.mop_up:
         segments = mop_up(
-            segments, workable, tg.free, w, r, setting.link, back_to_end=options.exit is not None
+            segments,
+            workable,
+            tg.free,
+            w,
+            r,
+            setting.reach,
+            back_to_end=options.exit is not None,
+            deadline=max(t0 + MOP_UP_SHARE * effort_s, time.perf_counter() + MOP_UP_MIN_S),
         )
 
     check = check_plan(field, machine, segments)
