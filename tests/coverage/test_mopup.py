@@ -35,7 +35,8 @@ def test_a_strip_gets_one_pass_along_it() -> None:
     (p,) = gap_passes(gap, free, 3.0, 4.5)
     assert abs(p.a[1] - 21.0) < 1e-6 and abs(p.b[1] - 21.0) < 1e-6
     assert abs(abs(p.b[0] - p.a[0]) - 50.0) < 0.5
-    assert p.gain_m2 == pytest.approx(100.0, rel=0.05)
+    # sampled 15 times across the width: within a fifteenth of it (0.2 m) along the pass
+    assert p.gain_m2 == pytest.approx(100.0, abs=0.2 * 50 + 0.5)
 
 
 def test_a_small_gap_gets_no_pass() -> None:
@@ -71,7 +72,9 @@ def test_passes_stay_where_the_implement_fits(
     for p in gap_passes(gaps, free, 3.0, 4.5):
         swept = p.driven(True).geometry.buffer(1.5, cap_style="flat")
         assert swept.difference(field).area < 1e-6
-        assert p.gain_m2 <= swept.intersection(gaps).area * 1.05 + 1.0
+        length = float(math.dist(p.a, p.b))
+        # sampled every 0.25 m along and 0.2 m across: within that of the exact area
+        assert abs(p.gain_m2 - swept.intersection(gaps).area) <= 0.2 * length + 0.75 * 3.0
 
 
 @pytest.fixture(scope="module")

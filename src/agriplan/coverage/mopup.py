@@ -40,7 +40,7 @@ MIN_EFFICIENCY = 0.2
 _MIN_PASS_M = 0.5
 _STEP_M = 0.25
 """Sampling step along a pass, metres."""
-_CROSS = 7
+_CROSS = 15
 """Samples across the working width."""
 _BRIDGE = 8
 """Samples of worked ground (2 m) a pass runs across between two unworked stretches."""
@@ -52,13 +52,6 @@ def _axis(piece: Polygon) -> np.ndarray:
     sides = np.diff(xy[:3], axis=0)
     long = sides[int(np.argmax(np.hypot(*sides.T)))]
     return long / np.hypot(*long)
-
-
-def _intervals(line: LineString, free: BaseGeometry) -> list[LineString]:
-    """The pieces of ``line`` inside ``free``."""
-    inside = line.intersection(free)
-    parts = getattr(inside, "geoms", [inside])
-    return [g for g in parts if isinstance(g, LineString) and not g.is_empty]
 
 
 @dataclass(frozen=True)
@@ -96,7 +89,10 @@ def _passes_along(
     width_m: float,
     min_gain_m2: float,
 ) -> list[Pass]:
-    """Passes along direction ``d`` over ``piece``, one working width apart across it."""
+    """Passes along direction ``d`` over ``piece``, one working width apart across it.
+
+    Each line across the piece is sampled every :data:`_STEP_M`: where its reference point may
+    drive (``free``, no break bridged) and how much of the working width is unworked."""
     n = np.array([-d[1], d[0]])
     xy = np.asarray(piece.exterior.coords)
     along, across = xy @ d, xy @ n
@@ -105,50 +101,59 @@ def _passes_along(
     offsets = (lo + hi) / 2 + (np.arange(count) - (count - 1) / 2) * width_m
     t = np.arange(float(along.min()) - width_m, float(along.max()) + width_m, _STEP_M)
     t += 0.5 * _STEP_M  # the centres of steps along the line
-    s = (np.arange(_CROSS) + 0.5) / _CROSS - 0.5
+    s = ((np.arange(_CROSS) + 0.5) / _CROSS - 0.5) * width_m
     out: list[Pass] = []
     for c in offsets:
-        line = LineString([c * n + t[0] * d, c * n + t[-1] * d])
-        for part in _intervals(line, free):
-            p0, p1 = np.asarray(part.coords)[[0, -1]]
-            u0, u1 = sorted((float(p0 @ d), float(p1 @ d)))
-            tt = t[(t >= u0) & (t <= u1)]
-            if len(tt) < 2:
-                continue
-            pts = c * n + tt[:, None, None] * d + (s * width_m)[None, :, None] * n
-            inside = shapely.contains_xy(gaps, pts[..., 0], pts[..., 1]).mean(axis=1)
-            for i, j in _runs(inside >= MIN_EFFICIENCY, _BRIDGE):
-                a = max(u0, float(tt[i]) - 0.5 * _STEP_M)
-                b = min(u1, float(tt[j - 1]) + 0.5 * _STEP_M)
-                if b - a < _MIN_PASS_M:
-                    continue
-                line = LineString([c * n + a * d, c * n + b * d])
-                gain = float(line.buffer(0.5 * width_m, cap_style="flat").intersection(gaps).area)
-                if gain >= min_gain_m2:
+        centre = c * n + t[:, None] * d
+        drivable = shapely.contains_xy(free, centre[:, 0], centre[:, 1])
+        pts = centre[:, None, :] + s[None, :, None] * n
+        unworked = shapely.contains_xy(gaps, pts[..., 0], pts[..., 1]).mean(axis=1)
+        for f0, f1 in _runs(drivable, 0):
+            share = unworked[f0:f1]
+            for i, j in _runs(share >= MIN_EFFICIENCY, _BRIDGE):
+                a, b = float(t[f0 + i]), float(t[f0 + j - 1])
+                gain = float(share[i:j].sum()) * _STEP_M * width_m
+                if b - a >= _MIN_PASS_M and gain >= min_gain_m2:
                     out.append(Pass(c * n + a * d, c * n + b * d, gain))
     return out
 
 
 def gap_passes(
-    gaps: BaseGeometry, free: BaseGeometry, width_m: float, min_gain_m2: float
+    gaps: BaseGeometry,
+    free: BaseGeometry,
+    width_m: float,
+    min_gain_m2: float,
+    deadline: float = math.inf,
 ) -> list[Pass]:
     """Straight passes over the unworked ``gaps``.
 
     Each gap of at least ``min_gain_m2`` gets passes one working width apart across it, along
-    its long axis or across it, whichever works more. A pass runs where its reference point may
-    drive (``free``) and unworked ground fills at least :data:`MIN_EFFICIENCY` of its width
-    (shorter breaks bridged), and is kept if it works at least ``min_gain_m2``.
+    its long axis or across it, whichever works more (less ``min_gain_m2`` a pass). A pass
+    runs where its reference point may drive (``free``) and unworked ground fills at least
+    :data:`MIN_EFFICIENCY` of its width (shorter breaks bridged), and is kept if it works at
+    least ``min_gain_m2`` (as sampled).
+    Gaps are taken largest first, none after ``deadline`` (a :func:`time.perf_counter` time).
     """
     out: list[Pass] = []
-    shapely.prepare(free)
-    shapely.prepare(gaps)
-    for piece in polygons_of(gaps, min_area_m2=min_gain_m2):
+    pieces = sorted(polygons_of(gaps, min_area_m2=min_gain_m2), key=lambda p: -p.area)
+    for piece in pieces:
+        if time.perf_counter() >= deadline:
+            break
+        # the free region and the gaps about the piece: the passes over it stay within
+        x0, y0, x1, y1 = piece.bounds
+        reach = 2.0 * width_m
+        around = shapely.box(x0 - reach, y0 - reach, x1 + reach, y1 + reach)
+        near_free = free.intersection(around)
+        near_gaps = gaps.intersection(around)
+        shapely.prepare(near_free)
+        shapely.prepare(near_gaps)
         d = _axis(piece)
         ways = [
-            _passes_along(piece, gaps, free, axis, width_m, min_gain_m2)
+            _passes_along(piece, near_gaps, near_free, axis, width_m, min_gain_m2)
             for axis in (d, np.array([-d[1], d[0]]))
         ]
-        out.extend(max(ways, key=lambda way: sum(p.gain_m2 for p in way)))
+        # each pass costs a transit: worth min_gain_m2 of work
+        out.extend(max(ways, key=lambda way: sum(p.gain_m2 - min_gain_m2 for p in way)))
     return out
 
 
@@ -203,18 +208,18 @@ def mop_up(
     The passes (:func:`gap_passes`) are taken nearest first from the route's end, each driven
     the way round whose transit has no sharp corner (else left out); ``link`` joins two poses
     with a transit and may raise :class:`~agriplan.errors.UnreachableError` (that pass is left
-    out too). No pass is tried after ``deadline`` (a :func:`time.perf_counter` time). With
+    out too). Nothing is done after ``deadline`` (a :func:`time.perf_counter` time). With
     ``back_to_end`` (the field has an exit) the passes come after the route's
     last work and before its transit to the exit, the route ending where it did; the last
     passes are dropped until the transit to the exit drives without a sharp corner.
     """
     route = list(segments)
     worked = [i for i, s in enumerate(route) if s.tool_on]
-    if not worked:
+    if not worked or time.perf_counter() >= deadline:
         return route
     covered = robust_union(swept_area([route[i] for i in worked], width_m))
     gaps = workable.difference(covered)
-    todo = gap_passes(gaps, free, width_m, MIN_GAIN_WIDTHS2 * width_m**2)
+    todo = gap_passes(gaps, free, width_m, MIN_GAIN_WIDTHS2 * width_m**2, deadline)
     end = _end_pose(route[-1])
     # with an exit, the passes come before the route's last transit (to the exit)
     body = route[: worked[-1] + 1] if back_to_end else route

@@ -105,10 +105,9 @@ of the planning time aimed at; the mending of sharp corners stops at :data:`MEND
 takes at most :data:`~agriplan.coverage.driving.DRIVABLE_BUDGET_S`), and the rest (ordering,
 transits, the check, the figures) completes the plan."""
 MENDING_SHARE = 0.85
-MOP_UP_SHARE = 0.95
+MOP_UP_SHARE = 0.8
 """Mop-up passes (:mod:`agriplan.coverage.mopup`) are tried until this share of the planning time
-aimed at, and for at least :data:`MOP_UP_MIN_S` after the mending."""
-MOP_UP_MIN_S = 0.2
+aimed at (none on a field whose plan is later than that)."""
 RINGS_SOLIDITY = 0.97
 """A field without obstacles whose area is under this share of its convex hull's is planned,
 for a forward-only machine, with headland passes all round it and its inside cut into cells
@@ -729,8 +728,8 @@ def plan_multicell(
     cells, second ways, plans with fewer sharp corners) start only within its first
     :data:`FALLBACK_SHARE`, the mending of sharp corners stops at :data:`MENDING_SHARE` (at
     most :data:`~agriplan.coverage.driving.DRIVABLE_BUDGET_S`), mop-up passes at
-    :data:`MOP_UP_SHARE` (or :data:`MOP_UP_MIN_S` after the mending); the plan is then
-    completed and checked (a large field may take longer). With ``effort_s`` None nothing
+    :data:`MOP_UP_SHARE`; the plan is then completed and checked (a large field may take
+    longer). With ``effort_s`` None nothing
     stops early.
 
     Returns
@@ -860,7 +859,7 @@ def plan_multicell(
             r,
             setting.reach,
             back_to_end=options.exit is not None,
-            deadline=max(t0 + MOP_UP_SHARE * effort_s, time.perf_counter() + MOP_UP_MIN_S),
+            deadline=t0 + MOP_UP_SHARE * effort_s,
         )
 
     check = check_plan(field, machine, segments)
