@@ -246,9 +246,11 @@ class CoverageOptions:
         line (small gaps and overlaps alike); 0 ends it where its near corner does and works
         no ground twice there (small gaps instead).
     mop_up : bool
-        After the route, work the larger gaps it leaves (wedges between cells, corners of odd
-        parts) with straight passes where a drivable transit reaches them
-        (:mod:`agriplan.coverage.mopup`); False leaves them.
+        After a route over several cells, work the larger gaps it leaves (wedges between
+        cells, corners of odd parts) with straight passes where one manoeuvre of the turning
+        radius reaches them (:mod:`agriplan.coverage.mopup`); False leaves them. A plan of one
+        cell keeps its route: the crescents it leaves at corners are worth little per metre
+        driven (on the 37 near-convex parcels, +0.15 % coverage for +48 % non-working length).
     """
 
     headland_passes: int | None = None
