@@ -10,9 +10,11 @@ boundary) is counted apart and left out of the medians; the baseline may sweep o
 (``allow_outside``), and its area outside is one of the figures. Beside them, the coverage
 bound of :mod:`agriplan.coverage.bounds` (the most any plan can work with that machine).
 
-``--end-overlap S`` plans both with that share of an oblique track end over the headland.
+``--end-overlap S`` plans both with that share of an oblique track end over the headland;
+``--mop-up`` adds mop-up passes to agriplan's plan (``mop_up=True``).
 
 Run: .venv/bin/python bench/bench_coverage_single.py [--repeats N] [--limit N] [--end-overlap S]
+[--mop-up]
 """
 
 from __future__ import annotations
@@ -52,7 +54,9 @@ def longest_edge(f) -> int:
     return int(np.argmax(d))
 
 
-def run(fields, machine, repeats: int, end_overlap: float = 1.0) -> dict[str, list[float]]:
+def run(
+    fields, machine, repeats: int, end_overlap: float = 1.0, mop_up: bool | None = None
+) -> dict[str, list[float]]:
     from agriplan.coverage import CoverageOptions, plan_coverage
     from agriplan.coverage.bounds import coverage_bound
     from agriplan.errors import InfeasiblePlanError
@@ -81,7 +85,8 @@ def run(fields, machine, repeats: int, end_overlap: float = 1.0) -> dict[str, li
         try:
             for _ in range(repeats):
                 t0 = time.perf_counter()
-                plan = plan_coverage(f, machine, CoverageOptions(end_overlap=end_overlap))
+                options = CoverageOptions(end_overlap=end_overlap, mop_up=mop_up)
+                plan = plan_coverage(f, machine, options)
                 times.append(time.perf_counter() - t0)
         except InfeasiblePlanError:
             # refused (no manoeuvre fits everywhere inside): counted apart, not in the medians
@@ -124,6 +129,11 @@ def main() -> int:
         default=1.0,
         help="share of an oblique track end reaching over the headland (both plans)",
     )
+    parser.add_argument(
+        "--mop-up",
+        action="store_true",
+        help="mop-up passes over the gaps the route leaves (agriplan's plan only)",
+    )
     args = parser.parse_args()
     if not LPIS.is_dir():
         print(f"skipped: {LPIS} is absent (the shared data lives beside the clone)")
@@ -141,11 +151,11 @@ def main() -> int:
     print(
         f"{len(fields)} parcels (>= 0.5 ha, no holes, area >= 97 % of hull), "
         f"median area {statistics.median(f.area_ha for f in fields):.2f} ha, {args.repeats} repeats"
-        f", end overlap {args.end_overlap:g}"
+        f", end overlap {args.end_overlap:g}" + (", mop-up passes" if args.mop_up else "")
     )
     machines = (Machine(3.0, 5.0), Machine(3.0, 5.0, can_reverse=True), Machine(12.0, 6.0))
     for machine in machines:
-        rows = run(fields, machine, args.repeats, args.end_overlap)
+        rows = run(fields, machine, args.repeats, args.end_overlap, args.mop_up or None)
         refused = rows.pop("refused")
         med = {k: statistics.median(v) for k, v in rows.items()}
         nw = np.array(rows["nw"])

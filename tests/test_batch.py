@@ -161,7 +161,7 @@ def test_cli_end_overlap_reaches_every_plan(register_file, seen_options):
     assert [r["status"] for r in json.loads(result.stdout)] == ["planned", "planned"]
     assert [o.end_overlap for o in seen_options] == [0.5, 0.5]
     assert all(o.effort_s is not None for o in seen_options)
-    assert all(o.mop_up for o in seen_options)
+    assert all(o.mop_up is None for o in seen_options)
 
 
 def test_cli_no_mop_up_reaches_every_plan(register_file, seen_options):

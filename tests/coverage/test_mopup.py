@@ -116,3 +116,16 @@ def test_mop_up_comes_back_to_the_exit() -> None:
 def test_mop_up_must_be_a_boolean() -> None:
     with pytest.raises(InvalidInputError, match="mop_up"):
         CoverageOptions(mop_up="yes")  # type: ignore[arg-type]
+
+
+def test_one_cell_plans_get_passes_only_when_asked() -> None:
+    tri = Field(Polygon([(0, 0), (160, 0), (60, 90)]))
+    default = plan_coverage(tri, M, PLAN)
+    asked = plan_coverage(tri, M, CoverageOptions(effort_s=None, mop_up=True))
+    assert len(default.cells) == 1
+    assert not any(s.label == "mop-up" for s in default.segments)
+    assert any(s.label == "mop-up" for s in asked.segments)
+    assert covered_ratio(asked, step=0.5) > covered_ratio(default, step=0.5) + 0.002
+    assert check_plan(tri, M, asked.segments).problems(tri) == []
+    assert asked.metrics.sharp_corners == 0
+    assert_path_continuous(asked.segments, tol=1e-6)

@@ -216,16 +216,16 @@ EndOverlapOpt = Annotated[
 
 
 MopUpOpt = Annotated[
-    bool,
+    bool | None,
     typer.Option(
         "--mop-up/--no-mop-up",
-        help="After the route, work the larger gaps it leaves (wedges between cells, corners "
-        "of odd parts) with straight passes where a drivable transit reaches them.",
+        help="Work the larger gaps the route leaves (wedges between cells, corners of odd "
+        "parts) with straight passes after it (default: on plans of several cells only).",
     ),
 ]
 
 
-def planning_options(reproducible: bool, end_overlap: float, mop_up: bool) -> dict[str, Any]:
+def planning_options(reproducible: bool, end_overlap: float, mop_up: bool | None) -> dict[str, Any]:
     """The coverage options ``--reproducible``, ``--end-overlap`` and ``--mop-up`` set, as
     keywords of :class:`~agriplan.coverage.CoverageOptions` (the share checked)."""
     from agriplan.coverage.types import DEFAULT_EFFORT_S

@@ -31,7 +31,7 @@ def cover_all(
     reverse: _common.ReverseOpt = None,
     reproducible: _common.ReproducibleOpt = False,
     end_overlap: _common.EndOverlapOpt = 1.0,
-    mop_up: _common.MopUpOpt = True,
+    mop_up: _common.MopUpOpt = None,
     where: WhereOpt = None,
     min_area: Annotated[
         float,

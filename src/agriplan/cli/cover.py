@@ -135,7 +135,7 @@ def cover(
     ] = False,
     reproducible: _common.ReproducibleOpt = False,
     end_overlap: _common.EndOverlapOpt = 1.0,
-    mop_up: _common.MopUpOpt = True,
+    mop_up: _common.MopUpOpt = None,
     machine_file: MachineFileOpt = None,
     index: IndexOpt = None,
     id_: IdOpt = None,

@@ -67,6 +67,7 @@ from agriplan.coverage.headlands import auto_headland_passes
 from agriplan.coverage.metrics import compute_metrics
 from agriplan.coverage.mopup import mop_up
 from agriplan.coverage.rings import field_rings, inner_area, ring_plan
+from agriplan.coverage.route import sampling_step
 from agriplan.coverage.shuttle import long_axis
 from agriplan.coverage.transit import TransitGraph, transit_graph
 from agriplan.coverage.types import (
@@ -787,7 +788,7 @@ def plan_multicell(
     region_poly = max(region, key=lambda p: p.area)
     drive_region = max(polygons_of(workable), key=lambda p: p.area)
     fixed = _fixed_angle(field, options)
-    step = max(0.05, min(0.5, 0.25 * w, 0.25 * r if r > 0 else 0.5))
+    step = sampling_step(machine)
 
     tg = transit_graph(workable, 0.5 * w)
     setting = _Setting(
@@ -850,7 +851,7 @@ def plan_multicell(
     skipped = float(counts.get("skipped", 0.0))
     mending = mending_budget(t0 + MENDING_SHARE * effort_s)
     segments = make_drivable(segments, tg, machine, step, budget_s=mending)
-    if options.mop_up:
+    if options.mop_up is not False:
         segments = mop_up(
             segments,
             workable,

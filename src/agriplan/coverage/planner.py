@@ -9,6 +9,7 @@ whose manoeuvres leave the field, or that leaves a part of it out, is planned in
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import replace
 from typing import NoReturn
 
@@ -17,7 +18,7 @@ from shapely.geometry import Polygon
 from agriplan.coverage.cell_plan import check_cell, plan_cell
 from agriplan.coverage.direction import candidate_angles, fixed_direction
 from agriplan.coverage.metrics import compute_metrics
-from agriplan.coverage.types import CoverageOptions, CoveragePlan
+from agriplan.coverage.types import CoverageOptions, CoveragePlan, Pose, Segment
 from agriplan.errors import (
     AgriplanError,
     InfeasiblePlanError,
@@ -127,11 +128,14 @@ def plan_coverage(
         from agriplan.coverage.multicell import plan_multicell
 
         return plan_multicell(field, machine, options)
+    segments = cp.segments
+    if options.mop_up:
+        segments = tuple(_mopped(field, machine, segments, back_to_end=options.exit is not None))
     elapsed = time.perf_counter() - t0
     metrics = compute_metrics(
         field,
         machine,
-        cp.segments,
+        segments,
         planning_time_s=elapsed,
         strategy=cp.strategy.value,
         tracks=len(cp.tracks),
@@ -159,11 +163,37 @@ def plan_coverage(
         cells=(cp.cell,),
         headlands=cp.headlands,
         tracks=cp.tracks,
-        segments=cp.segments,
+        segments=segments,
         metrics=metrics,
         strategy=cp.strategy.value,
         angle_rad=cp.angle_rad,
         cell_plans=(cp,),
+    )
+
+
+def _mopped(
+    field: Field, machine: Machine, segments: Sequence[Segment], *, back_to_end: bool
+) -> list[Segment]:
+    """The one-cell route followed by mop-up passes (:func:`~agriplan.coverage.mopup.mop_up`)."""
+    from agriplan.coverage.driving import transit_segments
+    from agriplan.coverage.mopup import mop_up
+    from agriplan.coverage.route import sampling_step
+    from agriplan.coverage.transit import transit_graph
+
+    tg = transit_graph(field.workable, 0.5 * machine.width_m)
+    step = sampling_step(machine)
+
+    def reach(a: Pose, b: Pose) -> list[Segment]:
+        return transit_segments(tg, a, b, machine, step, direct=True)
+
+    return mop_up(
+        segments,
+        field.workable,
+        tg.free,
+        machine.width_m,
+        machine.turn_radius_m,
+        reach,
+        back_to_end=back_to_end,
     )
 
 

@@ -38,7 +38,14 @@ from agriplan.coverage.types import (
 from agriplan.errors import InvalidInputError
 from agriplan.machine import Machine
 
-__all__ = ["EntryLike", "RouteBuilder", "RouteMemo", "build_route", "forced_order"]
+__all__ = [
+    "EntryLike",
+    "RouteBuilder",
+    "RouteMemo",
+    "build_route",
+    "forced_order",
+    "sampling_step",
+]
 
 EntryLike: TypeAlias = Pose | tuple[float, float] | Polygon | None
 """An entry or exit: a pose, a point (x, y) or an area (I-area / O-area), planning CRS."""
@@ -62,6 +69,13 @@ def _line_headings(line: LineString) -> tuple[float, float]:
 def _work_segment(line: LineString, track: int) -> Segment:
     h0, h1 = _line_headings(line)
     return Segment(SegmentKind.WORK, line, h0, h1, True, False, track, "")
+
+
+def sampling_step(machine: Machine) -> float:
+    """Spacing of the points manoeuvres are sampled at, metres: a quarter of the width and of
+    the turning radius, within 5 cm and 50 cm."""
+    w, r = machine.width_m, machine.turn_radius_m
+    return max(0.05, min(0.5, 0.25 * w, 0.25 * r if r > 0 else 0.5))
 
 
 def sample_curve(
@@ -148,7 +162,7 @@ class RouteBuilder:
             shapely.prepare(clear)
             self.memo.clear[ck] = clear
         self.clear = clear
-        self.step = max(0.05, min(0.5, 0.25 * w, 0.25 * machine.turn_radius_m or 0.5))
+        self.step = sampling_step(machine)
         self.check_step = max(0.05, min(1.0, 0.5 * w, 0.25 * machine.turn_radius_m or 1.0))
         self.segments: list[Segment] = []
         self.pose: Pose | None = None

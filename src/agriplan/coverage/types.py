@@ -245,12 +245,13 @@ class CoverageOptions:
         where its far corner meets the headland and leaves no gap; 0.5 ends it at its centre
         line (small gaps and overlaps alike); 0 ends it where its near corner does and works
         no ground twice there (small gaps instead).
-    mop_up : bool
-        After a route over several cells, work the larger gaps it leaves (wedges between
-        cells, corners of odd parts) with straight passes where one manoeuvre of the turning
-        radius reaches them (:mod:`agriplan.coverage.mopup`); False leaves them. A plan of one
-        cell keeps its route: the crescents it leaves at corners are worth little per metre
-        driven (on the 37 near-convex parcels, +0.15 % coverage for +48 % non-working length).
+    mop_up : bool or None
+        Work the larger gaps a route leaves (wedges between cells, corners of odd parts) with
+        straight passes after it, where one manoeuvre of the turning radius reaches them
+        (:mod:`agriplan.coverage.mopup`). None (default): on plans of several cells only (a
+        plan of one cell leaves crescents at its corners, worth little per metre driven: on
+        the 37 near-convex parcels +0.15 % coverage for +48 % non-working length); True: on
+        every plan; False: never.
     """
 
     headland_passes: int | None = None
@@ -274,7 +275,7 @@ class CoverageOptions:
     square_corners: bool = True
     effort_s: float | None = DEFAULT_EFFORT_S
     end_overlap: float = 1.0
-    mop_up: bool = True
+    mop_up: bool | None = None
 
     def __reduce__(self) -> tuple[type[CoverageOptions], tuple[object, ...]]:
         """Pickled with the edge costs as a plain dict (a read-only view is not picklable), so
@@ -351,8 +352,10 @@ class CoverageOptions:
                 f"end_overlap must be a share between 0 and 1 (1 leaves no gap at the track "
                 f"ends, 0 no overlap), got {self.end_overlap!r}"
             )
-        if not isinstance(self.mop_up, bool):
-            raise InvalidInputError(f"mop_up must be true or false, got {self.mop_up!r}")
+        if self.mop_up is not None and not isinstance(self.mop_up, bool):
+            raise InvalidInputError(
+                f"mop_up must be true, false or None (plans of several cells), got {self.mop_up!r}"
+            )
         if not (math.isfinite(self.ordering_time_limit_s) and self.ordering_time_limit_s > 0):
             raise InvalidInputError(
                 f"ordering_time_limit_s must be > 0 seconds, got {self.ordering_time_limit_s!r}"
