@@ -3,8 +3,9 @@
 Narrow wedges between cells, strips a cell's tracks stop short of and corners of odd parts
 stay unworked after the cells are planned. Where such a gap is big enough, a straight pass
 along its long axis, kept where the whole working width stays inside the field and off the
-obstacles, works most of it. The passes are chained after the route with drivable transits
-(greedy nearest first) and the route comes back to its own end when the field has an exit.
+obstacles, works most of it. The passes are chained after the route's last work, nearest
+first, each reached by one manoeuvre of the turning radius (no sharp corner), before the
+route's transit to the field's exit if it has one.
 
 Lengths in metres, areas in square metres, headings in radians counter-clockwise from east.
 """
@@ -27,7 +28,7 @@ from agriplan.coverage.metrics import robust_union, swept_area
 from agriplan.coverage.types import Pose, Segment, SegmentKind
 from agriplan.errors import UnreachableError
 
-__all__ = ["gap_passes", "mop_up"]
+__all__ = ["Link", "Pass", "gap_passes", "mop_up"]
 
 Link = Callable[[Pose, Pose], list[Segment]]
 """A transit from one pose to another."""
