@@ -268,3 +268,4 @@ def test_cover_no_mop_up_leaves_the_gaps(tmp_path) -> None:
     assert mopped.exit_code == 0 and bare.exit_code == 0, mopped.output + bare.output
     a, b = json.loads(mopped.stdout), json.loads(bare.stdout)
     assert a["coverage_ratio"] > b["coverage_ratio"] + 0.003
+    assert a["mop_up_passes"] > 0 and b["mop_up_passes"] == 0

@@ -89,6 +89,8 @@ def test_mop_up_works_more_and_stays_safe(notch_plans) -> None:
     bare, mopped = notch_plans
     passes = [s for s in mopped.segments if s.label == "mop-up"]
     assert passes and all(s.tool_on for s in passes)
+    assert mopped.metrics.mop_up_passes == len(passes)
+    assert bare.metrics.mop_up_passes == 0
     # grid oracle, independent of the planner's metrics
     assert covered_ratio(mopped, step=0.5) > covered_ratio(bare, step=0.5) + 0.003
     assert mopped.metrics.coverage_ratio > bare.metrics.coverage_ratio + 0.003

@@ -10,7 +10,7 @@ import shapely.errors
 from shapely.geometry.base import BaseGeometry
 
 from agriplan.coverage.drivable import sharp_corners
-from agriplan.coverage.types import CoverageMetrics, Segment, SegmentKind
+from agriplan.coverage.types import MOP_UP_LABEL, CoverageMetrics, Segment, SegmentKind
 from agriplan.geo.field import Field
 from agriplan.machine import Machine
 
@@ -163,4 +163,5 @@ def compute_metrics(
         planning_time_s=planning_time_s,
         strategy=strategy,
         sharp_corners=len(sharp_corners(segments, machine.turn_radius_m)),
+        mop_up_passes=sum(s.label == MOP_UP_LABEL for s in segments),
     )

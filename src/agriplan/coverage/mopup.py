@@ -25,7 +25,7 @@ from shapely.geometry.base import BaseGeometry
 from agriplan.coverage.cells import polygons_of
 from agriplan.coverage.drivable import sharp_corners
 from agriplan.coverage.metrics import robust_union, swept_area
-from agriplan.coverage.types import Pose, Segment, SegmentKind
+from agriplan.coverage.types import MOP_UP_LABEL, Pose, Segment, SegmentKind
 from agriplan.errors import UnreachableError
 
 __all__ = ["Link", "Pass", "gap_passes", "mop_up"]
@@ -68,7 +68,8 @@ class Pass:
         """The pass as a work segment, driven from ``a`` (forward) or from ``b``."""
         a, b = (self.a, self.b) if forward else (self.b, self.a)
         h = math.atan2(b[1] - a[1], b[0] - a[0])
-        return Segment(SegmentKind.WORK, LineString([a, b]), h, h, True, False, None, "mop-up")
+        line = LineString([a, b])
+        return Segment(SegmentKind.WORK, line, h, h, True, False, None, MOP_UP_LABEL)
 
 
 def _runs(mask: np.ndarray, bridge: int) -> list[tuple[int, int]]:

@@ -24,6 +24,7 @@ if TYPE_CHECKING:
 __all__ = [
     "DEFAULT_EFFORT_S",
     "EDGE_TYPES",
+    "MOP_UP_LABEL",
     "REPRODUCIBLE_SOLUTIONS",
     "ABLine",
     "CellPlan",
@@ -43,6 +44,9 @@ __all__ = [
 ]
 
 E = TypeVar("E", bound=enum.StrEnum)
+
+MOP_UP_LABEL = "mop-up"
+"""Label of the work segments of mop-up passes (:mod:`agriplan.coverage.mopup`)."""
 
 EDGE_TYPES = ("p1", "p2", "p3", "p4", "p5", "p6", "p7")
 """The seven edge types of the characteristic-point graph (Taïx et al.).
@@ -505,6 +509,8 @@ class CoverageMetrics:
     sharp_corners: int = 0
     """Places where the path turns faster than the turning radius allows
     (:mod:`agriplan.coverage.drivable`): the machine would have to stop and turn there."""
+    mop_up_passes: int = 0
+    """Passes over the gaps the route left (:mod:`agriplan.coverage.mopup`)."""
 
     def as_dict(self) -> dict[str, Any]:
         from dataclasses import asdict

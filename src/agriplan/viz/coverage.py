@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from agriplan.coverage.types import CoveragePlan, SegmentKind
+from agriplan.coverage.types import MOP_UP_LABEL, CoveragePlan, SegmentKind
 
 __all__ = ["plot_plan"]
 
@@ -13,6 +13,7 @@ _COLOURS = {
     SegmentKind.TURN: "#d9822b",
     SegmentKind.TRANSIT: "#3b6fc4",
 }
+_MOP_UP_COLOUR = "#8e44ad"
 
 
 def plot_plan(
@@ -22,8 +23,8 @@ def plot_plan(
 
     Field boundary and obstacles in black, headlands (T-areas) shaded, cells outlined when
     there are several, the route coloured by segment type (work green, turn orange, transit
-    blue, reverse dashed), start (circle) and end (square) marked. Axes in the planning CRS,
-    metres.
+    blue, mop-up passes purple, reverse dashed), start (circle) and end (square) marked. Axes
+    in the planning CRS, metres.
     """
     import matplotlib
 
@@ -53,11 +54,12 @@ def plot_plan(
         seen: set[str] = set()
         for seg in plan.segments:
             x, y = seg.geometry.xy
-            name = seg.kind.value + (" (reverse)" if seg.reverse else "")
+            mop_up = seg.label == MOP_UP_LABEL
+            name = "mop-up" if mop_up else seg.kind.value + (" (reverse)" if seg.reverse else "")
             ax.plot(
                 x,
                 y,
-                color=_COLOURS[seg.kind],
+                color=_MOP_UP_COLOUR if mop_up else _COLOURS[seg.kind],
                 lw=1.2 if seg.kind is SegmentKind.WORK else 0.9,
                 ls="--" if seg.reverse else "-",
                 zorder=4,
