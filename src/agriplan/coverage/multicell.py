@@ -730,8 +730,7 @@ def plan_multicell(
     :data:`FALLBACK_SHARE`, the mending of sharp corners stops at :data:`MENDING_SHARE` (at
     most :data:`~agriplan.coverage.driving.DRIVABLE_BUDGET_S`), mop-up passes at
     :data:`MOP_UP_SHARE`; the plan is then completed and checked (a large field may take
-    longer). With ``effort_s`` None nothing
-    stops early.
+    longer). With ``effort_s`` None nothing stops early.
 
     Returns
     -------
