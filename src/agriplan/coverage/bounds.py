@@ -28,7 +28,7 @@ import shapely
 from shapely.geometry import Point, Polygon
 from shapely.geometry.base import BaseGeometry
 
-from agriplan.errors import InvalidInputError
+from agriplan.coverage.types import checked_inputs
 from agriplan.geo.field import Field
 from agriplan.machine import Machine
 
@@ -38,16 +38,6 @@ ROUTE_ENDS = 2
 """Tips a route may work all the same: where it starts and where it ends."""
 _QUAD_SEGS = 32
 _STRAIGHT_RAD = 1e-3
-
-
-def _check(field: object, machine: object) -> tuple[Field, Machine]:
-    if not isinstance(field, Field):
-        raise InvalidInputError(f"field must be an agriplan Field, got {type(field).__name__}")
-    if not isinstance(machine, Machine):
-        raise InvalidInputError(
-            f"machine must be an agriplan Machine, got {type(machine).__name__}"
-        )
-    return field, machine
 
 
 def _opened(field: Field, machine: Machine) -> BaseGeometry:
@@ -60,7 +50,7 @@ def _opened(field: Field, machine: Machine) -> BaseGeometry:
 def reachable_area(field: Field, machine: Machine) -> float:
     """Area of the workable ground an implement of the machine's width can sweep inside the
     boundary and off the obstacles (the opening by a disc of half the width), m²."""
-    field, machine = _check(field, machine)
+    field, machine, _ = checked_inputs(field, machine)
     return float(_opened(field, machine).area)
 
 
@@ -111,7 +101,7 @@ def corner_tips(field: Field, machine: Machine) -> float:
     the tangent points), within the field, m².
 
     0 for a machine that may reverse or turns on the spot (R = 0)."""
-    field, machine = _check(field, machine)
+    field, machine, _ = checked_inputs(field, machine)
     return float(shapely.union_all(_tips(field, machine)).area)
 
 
@@ -145,7 +135,7 @@ class CoverageBound:
 
 def coverage_bound(field: Field, machine: Machine) -> CoverageBound:
     """Upper bound of the coverage any plan reaches on ``field`` with ``machine``."""
-    field, machine = _check(field, machine)
+    field, machine, _ = checked_inputs(field, machine)
     opened, tips = _opened(field, machine), _tips(field, machine)
     # a route may start in one tip (heading out of it) and end in another
     unreachable = shapely.union_all(tips[ROUTE_ENDS:])

@@ -80,6 +80,7 @@ from agriplan.coverage.types import (
     Segment,
     SegmentKind,
     Strategy,
+    checked_inputs,
 )
 from agriplan.errors import (
     AgriplanError,
@@ -156,20 +157,6 @@ class MulticellMetrics(CoverageMetrics):
     small_obstacles: int = 0
     skipped_area_m2: float = 0.0
     repaired_manoeuvres: int = 0
-
-
-def _validate(field: object, machine: object, options: object) -> CoverageOptions:
-    if not isinstance(field, Field):
-        raise InvalidInputError(f"field must be an agriplan Field, got {type(field).__name__}")
-    if not isinstance(machine, Machine):
-        raise InvalidInputError(
-            f"machine must be an agriplan Machine, got {type(machine).__name__}"
-        )
-    if options is None:
-        return CoverageOptions()
-    if not isinstance(options, CoverageOptions):
-        raise InvalidInputError(f"options must be CoverageOptions, got {type(options).__name__}")
-    return options
 
 
 def _fixed_angle(field: Field, options: CoverageOptions) -> float | None:
@@ -756,7 +743,7 @@ def plan_multicell(
     (True, True)
     """
     t0 = time.perf_counter()
-    options = _validate(field, machine, options)
+    field, machine, options = checked_inputs(field, machine, options)
     if ways_per_cell not in (1, 2):
         raise InvalidInputError(f"ways_per_cell must be 1 or 2, got {ways_per_cell!r}")
     effort_s = math.inf if options.effort_s is None else options.effort_s

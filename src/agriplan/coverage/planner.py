@@ -18,12 +18,17 @@ from shapely.geometry import Polygon
 from agriplan.coverage.cell_plan import check_cell, plan_cell
 from agriplan.coverage.direction import candidate_angles, fixed_direction
 from agriplan.coverage.metrics import compute_metrics
-from agriplan.coverage.types import CoverageOptions, CoveragePlan, Pose, Segment
+from agriplan.coverage.types import (
+    CoverageOptions,
+    CoveragePlan,
+    Pose,
+    Segment,
+    checked_inputs,
+)
 from agriplan.errors import (
     AgriplanError,
     InfeasiblePlanError,
     InvalidFieldError,
-    InvalidInputError,
     NotSupportedError,
 )
 from agriplan.geo.field import Field
@@ -103,16 +108,7 @@ def plan_coverage(
     >>> plan.metrics.coverage_ratio > 0.99
     True
     """
-    if not isinstance(field, Field):
-        raise InvalidInputError(f"field must be an agriplan Field, got {type(field).__name__}")
-    if not isinstance(machine, Machine):
-        raise InvalidInputError(
-            f"machine must be an agriplan Machine, got {type(machine).__name__}"
-        )
-    if options is None:
-        options = CoverageOptions()
-    elif not isinstance(options, CoverageOptions):
-        raise InvalidInputError(f"options must be CoverageOptions, got {type(options).__name__}")
+    field, machine, options = checked_inputs(field, machine, options)
     if not isinstance(field.boundary, Polygon) or field.boundary.is_empty:
         raise InvalidFieldError(
             "the field has no boundary polygon: give a Field with a Polygon boundary"

@@ -40,6 +40,7 @@ __all__ = [
     "Track",
     "TrackRole",
     "WorkKind",
+    "checked_inputs",
     "parse_enum",
 ]
 
@@ -546,3 +547,23 @@ class CoveragePlan:
     @property
     def end(self) -> Point:
         return Point(self.segments[-1].geometry.coords[-1]) if self.segments else Point()
+
+
+def checked_inputs(
+    field: object, machine: object, options: object = None
+) -> tuple[Field, Machine, CoverageOptions]:
+    """The field, machine and options of a planner call, checked (None options: defaults)."""
+    from agriplan.geo.field import Field
+    from agriplan.machine import Machine
+
+    if not isinstance(field, Field):
+        raise InvalidInputError(f"field must be an agriplan Field, got {type(field).__name__}")
+    if not isinstance(machine, Machine):
+        raise InvalidInputError(
+            f"machine must be an agriplan Machine, got {type(machine).__name__}"
+        )
+    if options is None:
+        return field, machine, CoverageOptions()
+    if not isinstance(options, CoverageOptions):
+        raise InvalidInputError(f"options must be CoverageOptions, got {type(options).__name__}")
+    return field, machine, options
