@@ -20,8 +20,9 @@ evenly over the parcel areas, each group in proportion to its size, at least thr
 run under about three minutes; ``--all`` plans every parcel.
 
 Run: ``.venv/bin/python bench/bench_coverage_cells.py [--all | --sample N] [--limit N]
-[--repeats K] [--workers W] [--planner coverage|multicell] [--reverse] [--reproducible]``
-(``--reproducible`` plans without deadlines: the same figures on every run).
+[--repeats K] [--workers W] [--planner coverage|multicell] [--reverse] [--reproducible]
+[--no-mop-up]`` (``--reproducible`` plans without deadlines: the same figures on every run;
+``--no-mop-up`` plans without mop-up passes, to compare).
 Skips (exit 0) when ``../shared/data`` is absent.
 """
 
@@ -86,9 +87,9 @@ def _stratified(parcels: list, n: int) -> list:
 
 
 def _plan_one(
-    args: tuple[str, int, str, object, object, int, str, bool, bool],
+    args: tuple[str, int, str, object, object, int, str, bool, bool, bool],
 ) -> dict[str, object]:
-    name, idx, group, poly, crs, repeats, planner, reverse, reproducible = args
+    name, idx, group, poly, crs, repeats, planner, reverse, reproducible, mop_up = args
     from shapely.geometry import Polygon
 
     from agriplan.coverage.multicell import plan_multicell
@@ -105,7 +106,8 @@ def _plan_one(
         name=f"{name}:{idx}",
     )
     machine = Machine(width_m=WIDTH_M, turn_radius_m=RADIUS_M, can_reverse=reverse)
-    options = CoverageOptions(effort_s=None) if reproducible else CoverageOptions()
+    effort = {"effort_s": None} if reproducible else {}
+    options = CoverageOptions(**effort, mop_up=None if mop_up else False)
     rec: dict[str, object] = {"name": f"{name}:{idx}", "group": group, "ha": field.area_ha}
     times = []
     try:
@@ -171,6 +173,12 @@ def main() -> int:
         action="store_true",
         help="plan without deadlines (effort_s=None): the same figures on every run, slower",
     )
+    parser.add_argument(
+        "--no-mop-up",
+        dest="mop_up",
+        action="store_false",
+        help="plan without mop-up passes over the gaps the route leaves (mop_up=False)",
+    )
     args = parser.parse_args()
     if not LPIS.is_dir():
         print(f"skipped: {LPIS} is absent (the shared data is not beside this clone)")
@@ -186,10 +194,12 @@ def main() -> int:
         f"R {RADIUS_M:g} m, {args.workers} workers, {args.repeats} timed run(s) each, "
         f"planner {args.planner}, {'may reverse' if args.reverse else 'forward only'}"
         + (", no deadlines (reproducible)" if args.reproducible else "")
+        + ("" if args.mop_up else ", no mop-up passes")
     )
     t0 = time.perf_counter()
     jobs = [
-        (*p, max(1, args.repeats), args.planner, args.reverse, args.reproducible) for p in parcels
+        (*p, max(1, args.repeats), args.planner, args.reverse, args.reproducible, args.mop_up)
+        for p in parcels
     ]
     with ProcessPoolExecutor(max_workers=max(1, args.workers)) as pool:
         records = list(pool.map(_plan_one, jobs))
