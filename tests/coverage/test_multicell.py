@@ -5,6 +5,7 @@ from __future__ import annotations
 import functools
 import itertools
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -291,3 +292,24 @@ def test_an_exhausted_budget_still_gives_a_complete_safe_plan():
     work = [s.geometry for s in plan.segments if s.kind is SegmentKind.WORK]
     swept = shapely.union_all([g.buffer(1.5, cap_style="flat") for g in work])
     assert swept.intersection(field.workable).area >= 0.95 * field.workable.area
+
+
+def test_a_concave_strip_is_not_tracked_across_its_length(shared_data):
+    """dk_2026:67, a strip 35 m by 200 m whose longest edge runs diagonally. Its cells took
+    the first direction along a long edge that crosses them in one piece: diagonal tracks,
+    1037 m of non-working driving, where tracks along the strip (``--angle 90``) need 443 m
+    for the same coverage. The direction that crosses a cell in one piece with the fewest
+    tracks is taken now."""
+    import geopandas as gpd
+
+    frame = gpd.read_file(shared_data / "fields" / "lpis" / "dk_2026_epsg25832.geojson")
+    poly = frame.geometry.iloc[67]
+    poly = max(getattr(poly, "geoms", [poly]), key=lambda p: p.area)
+    field = Field(boundary=Polygon(poly.exterior), crs=frame.crs, name="dk:67")
+    options = CoverageOptions(effort_s=None)
+    plan = plan_multicell(field, MACHINE, options)
+    along = plan_multicell(field, MACHINE, replace(options, angle_rad=math.pi / 2))
+    assert_safe(plan, field, MACHINE)
+    assert plan.metrics.nonworking_length_m < 900.0
+    assert along.metrics.nonworking_length_m < plan.metrics.nonworking_length_m
+    assert plan.metrics.coverage_ratio >= along.metrics.coverage_ratio - 0.005

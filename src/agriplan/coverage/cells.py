@@ -27,6 +27,7 @@ from shapely import affinity, ops
 from shapely.geometry import LineString, Point, Polygon
 from shapely.geometry.base import BaseGeometry
 
+from agriplan.coverage.direction import width_across
 from agriplan.errors import InfeasiblePlanError, InvalidFieldError
 
 __all__ = [
@@ -426,6 +427,15 @@ def _one_piece_angle(polygon: Polygon, angles: list[float], tolerance_m: float) 
     return None
 
 
+def _narrowest_first(polygon: Polygon, angles: list[float]) -> list[float]:
+    """``angles`` ordered by the polygon's width across them (fewest tracks first)."""
+    if not angles:
+        return angles
+    hull = np.asarray(polygon.convex_hull.exterior.coords)[:, :2]
+    widths = width_across(hull, np.asarray(angles, dtype=float))
+    return [angles[k] for k in np.argsort(widths, kind="stable")]
+
+
 def _shared_border(cell: Polygon, others: list[Polygon]) -> dict[int, float]:
     """Length of border ``cell`` shares with each touching polygon of ``others``, {index: m}."""
     if not others:
@@ -705,12 +715,14 @@ def decompose(
     candidates: list[Decomposition] = []
 
     if not shape.interiors:
-        one = _one_piece_angle(shape, angles, 0.0)
+        # of the directions that cross it in one piece, the one with the fewest tracks
+        one = _one_piece_angle(shape, _narrowest_first(shape, angles), 0.0)
         convex = shape.area >= 0.995 * shape.convex_hull.area
         if one is not None or convex:
             cells = (region,)
-            cost = _estimate_cost(cells, width_m, turn_radius_m)
-            candidates.append(Decomposition(cells, (None if convex else one,), (), "single", cost))
+            angle = None if convex else one
+            cost = _estimate_cost(cells, width_m, turn_radius_m, (angle,))
+            candidates.append(Decomposition(cells, (angle,), (), "single", cost))
             if convex or angle_rad is not None:
                 return candidates[0]
         try:
@@ -797,7 +809,8 @@ def _finish(
     out_angles: list[float | None] = []
     for cell, a in zip(final, merged_angles, strict=True):
         if a is None and cell.area < 0.995 * cell.convex_hull.area:
-            a = _one_piece_angle(cell, candidate_angles(cell), DEFAULT_SIMPLIFY_M)
+            tries = _narrowest_first(cell, candidate_angles(cell))
+            a = _one_piece_angle(cell, tries, DEFAULT_SIMPLIFY_M)
         out_angles.append(a)
     merged_angles = tuple(out_angles)
     if len(final) > 1:
