@@ -24,14 +24,18 @@ from shapely.geometry.base import BaseGeometry
 
 from agriplan.coverage.cells import polygons_of
 from agriplan.coverage.drivable import sharp_corners
+from agriplan.coverage.driving import transit_segments
 from agriplan.coverage.metrics import robust_union, swept_area
+from agriplan.coverage.route import sampling_step
+from agriplan.coverage.transit import TransitGraph
 from agriplan.coverage.types import MOP_UP_LABEL, Pose, Segment, SegmentKind
 from agriplan.errors import UnreachableError
+from agriplan.machine import Machine
 
-__all__ = ["Link", "Pass", "gap_passes", "mop_up"]
+__all__ = ["Pass", "gap_passes", "mop_up"]
 
-Link = Callable[[Pose, Pose], list[Segment]]
-"""A transit from one pose to another."""
+_Link = Callable[[Pose, Pose], list[Segment]]
+"""A transit from one pose to another (raises UnreachableError where none is found)."""
 
 MIN_GAIN_WIDTHS2 = 0.5
 """A mop-up pass must work at least this many square widths of unworked ground (4.5 m² for a
@@ -165,7 +169,7 @@ def _end_pose(seg: Segment) -> Pose:
 
 
 def _leg(
-    here: Segment, p: Pass, forward: bool, link: Link, radius_m: float
+    here: Segment, p: Pass, forward: bool, link: _Link, radius_m: float
 ) -> list[Segment] | None:
     """The transit from the end of ``here`` into pass ``p`` and the pass, if they drive
     without a sharp corner."""
@@ -178,7 +182,7 @@ def _leg(
     return None if sharp_corners([here, *lead, work], radius_m) else [*lead, work]
 
 
-def _back(here: Segment, end: Pose, link: Link, radius_m: float) -> list[Segment] | None:
+def _back(here: Segment, end: Pose, link: _Link, radius_m: float) -> list[Segment] | None:
     """A transit from the end of ``here`` to the point of ``end`` that drives without a sharp
     corner, arriving with ``end``'s heading, the heading straight from ``here``, or ``here``'s
     own (the end is a point: any heading does)."""
@@ -197,31 +201,35 @@ def _back(here: Segment, end: Pose, link: Link, radius_m: float) -> list[Segment
 def mop_up(
     segments: Sequence[Segment],
     workable: BaseGeometry,
-    free: BaseGeometry,
-    width_m: float,
-    radius_m: float,
-    link: Link,
+    tg: TransitGraph,
+    machine: Machine,
     *,
     back_to_end: bool,
     deadline: float = math.inf,
 ) -> list[Segment]:
     """The route followed by mop-up passes over the ground it leaves unworked.
 
-    The passes (:func:`gap_passes`) are taken nearest first from the route's end, each driven
-    the way round whose transit has no sharp corner (else left out); ``link`` joins two poses
-    with a transit and may raise :class:`~agriplan.errors.UnreachableError` (that pass is left
-    out too). Nothing is done after ``deadline`` (a :func:`time.perf_counter` time). With
-    ``back_to_end`` (the field has an exit) the passes come after the route's
-    last work and before its transit to the exit, the route ending where it did; the last
-    passes are dropped until the transit to the exit drives without a sharp corner.
+    The passes (:func:`gap_passes`, over the free region of the transit graph ``tg`` of
+    ``workable``) are taken nearest first from the route's end, each driven the way round
+    that one manoeuvre of the turning radius reaches without a sharp corner (else left out).
+    Nothing is done after ``deadline`` (a :func:`time.perf_counter` time). With
+    ``back_to_end`` (the field has an exit) the passes come after the route's last work and
+    before its transit to the exit, the route ending where it did; the last passes are
+    dropped until the transit to the exit drives without a sharp corner.
     """
+    width_m, radius_m = machine.width_m, machine.turn_radius_m
+    step = sampling_step(machine)
+
+    def link(a: Pose, b: Pose) -> list[Segment]:
+        return transit_segments(tg, a, b, machine, step, direct=True)
+
     route = list(segments)
     worked = [i for i, s in enumerate(route) if s.tool_on]
     if not worked or time.perf_counter() >= deadline:
         return route
     covered = robust_union(swept_area([route[i] for i in worked], width_m))
     gaps = workable.difference(covered)
-    todo = gap_passes(gaps, free, width_m, MIN_GAIN_WIDTHS2 * width_m**2, deadline)
+    todo = gap_passes(gaps, tg.free, width_m, MIN_GAIN_WIDTHS2 * width_m**2, deadline)
     end = _end_pose(route[-1])
     # with an exit, the passes come before the route's last transit (to the exit)
     body = route[: worked[-1] + 1] if back_to_end else route

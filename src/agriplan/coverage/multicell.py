@@ -246,11 +246,6 @@ class _Setting:
         """A transit from pose ``a`` to pose ``b``."""
         return transit_segments(self.tg, a, b, self.machine, self.step)
 
-    def reach(self, a: Pose, b: Pose) -> list[Segment]:
-        """A transit from pose ``a`` to pose ``b`` in one manoeuvre of the turning radius
-        (raises :class:`~agriplan.errors.UnreachableError` where none fits)."""
-        return transit_segments(self.tg, a, b, self.machine, self.step, direct=True)
-
 
 def _straight_route(
     deco: Decomposition,
@@ -841,10 +836,8 @@ def plan_multicell(
         segments = mop_up(
             segments,
             workable,
-            tg.free,
-            w,
-            r,
-            setting.reach,
+            tg,
+            machine,
             back_to_end=options.exit is not None,
             deadline=t0 + MOP_UP_SHARE * effort_s,
         )

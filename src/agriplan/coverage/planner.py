@@ -21,7 +21,6 @@ from agriplan.coverage.metrics import compute_metrics
 from agriplan.coverage.types import (
     CoverageOptions,
     CoveragePlan,
-    Pose,
     Segment,
     checked_inputs,
 )
@@ -171,26 +170,11 @@ def _mopped(
     field: Field, machine: Machine, segments: Sequence[Segment], *, back_to_end: bool
 ) -> list[Segment]:
     """The one-cell route followed by mop-up passes (:func:`~agriplan.coverage.mopup.mop_up`)."""
-    from agriplan.coverage.driving import transit_segments
     from agriplan.coverage.mopup import mop_up
-    from agriplan.coverage.route import sampling_step
     from agriplan.coverage.transit import transit_graph
 
     tg = transit_graph(field.workable, 0.5 * machine.width_m)
-    step = sampling_step(machine)
-
-    def reach(a: Pose, b: Pose) -> list[Segment]:
-        return transit_segments(tg, a, b, machine, step, direct=True)
-
-    return mop_up(
-        segments,
-        field.workable,
-        tg.free,
-        machine.width_m,
-        machine.turn_radius_m,
-        reach,
-        back_to_end=back_to_end,
-    )
+    return mop_up(segments, field.workable, tg, machine, back_to_end=back_to_end)
 
 
 def _planned_in_cells(
