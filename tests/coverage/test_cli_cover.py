@@ -160,11 +160,15 @@ def test_cover_reverse_works_corners_square_unless_told_to_round_them(field_file
     assert square["outside_area_m2"] < 0.05
 
 
-def test_cover_warns_of_sharp_corners_and_marks_them_in_the_geojson(tmp_path) -> None:
+def test_cover_warns_of_sharp_corners_and_marks_them_in_the_geojson(tmp_path, monkeypatch) -> None:
     import geopandas as gpd
     from shapely.geometry import box
 
-    # a dead-end arm 6 m wide: a forward-only machine turning on 5 m cannot turn round in it
+    from agriplan.coverage import driving
+
+    # a dead-end arm 6 m wide: a forward-only machine turning on 5 m cannot turn round in it;
+    # with no tracks given up for it (the planner's last resort) the turn on the spot stays
+    monkeypatch.setattr(driving, "MAX_DROPPED", 0)
     x, y = 500_000, 6_000_000
     field = box(x, y, x + 120, y + 80).union(box(x - 60, y + 20, x + 0.5, y + 26))
     path = tmp_path / "arm.geojson"

@@ -139,6 +139,41 @@ def test_make_drivable_leaves_a_route_it_cannot_mend() -> None:
     assert [s.geometry.length for s in fixed if s.kind is SegmentKind.WORK] == [50.0, 50.0]
 
 
+def test_make_drivable_gives_up_the_work_that_leads_into_a_dead_end() -> None:
+    from shapely.geometry import box
+
+    from agriplan.coverage.driving import make_drivable, transit_segments
+    from agriplan.coverage.transit import transit_graph
+    from agriplan.machine import Machine
+
+    # a 60 m x 40 m area and a 6 m wide dead-end corridor off it: a forward-only machine of
+    # R = 5 m cannot turn in the corridor, so the two tracks into and out of it cannot be
+    # driven; the tracks in the open area can
+    region = box(0, 0, 60, 40).union(box(60, 17, 100, 23))
+    tg = transit_graph(region, 1.5)
+    machine = Machine(3.0, 5.0)
+    tracks = [
+        _work([(5, 5), (50, 5)], 0.0, 0),
+        _work([(62, 18.5), (98, 18.5)], 0.0, 1),
+        _work([(98, 21.5), (62, 21.5)], math.pi, 2),
+        _work([(50, 35), (5, 35)], math.pi, 3),
+    ]
+    route = [tracks[0]]
+    for a, b in itertools.pairwise(tracks):
+        route += [*transit_segments(tg, a.end, b.start, machine, 0.5), b]
+    assert sharp_corners(route, 5.0)  # as planned: a turn on the spot at the corridor's end
+    fixed = make_drivable(route, tg, machine, 0.5)
+    assert sharp_corners(fixed, 5.0) == []
+    assert [s.track for s in fixed if s.kind is SegmentKind.WORK] == [0, 3]
+    assert math.dist(fixed[0].geometry.coords[0], (5, 5)) < 1e-9
+    assert math.dist(fixed[-1].geometry.coords[-1], (5, 35)) < 1e-9
+    for a, b in itertools.pairwise(fixed):
+        assert math.dist(a.geometry.coords[-1], b.geometry.coords[0]) < 1e-6
+    assert all(
+        tg.clear.buffer(1e-6).covers(s.geometry) for s in fixed if s.kind is not SegmentKind.WORK
+    )
+
+
 def test_a_narrow_neck_planned_across_is_planned_lengthwise_instead() -> None:
     from shapely.geometry import box
 

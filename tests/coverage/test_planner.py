@@ -291,8 +291,9 @@ def test_p5_override_is_the_cost_of_entering_the_w_area() -> None:
 
 def test_an_arm_the_one_cell_plan_leaves_out_is_planned_as_a_cell_of_its_own() -> None:
     # a 6 m wide dead-end arm along the tracks: one cell for the direction search, but the
-    # W-area keeps only its largest piece, so the one-cell plan leaves the arm unworked
-    machine = Machine(width_m=3.0, turn_radius_m=5.0)
+    # W-area keeps only its largest piece, so the one-cell plan leaves the arm unworked; a
+    # machine that may reverse can work the arm (in along a track, back out)
+    machine = Machine(width_m=3.0, turn_radius_m=5.0, can_reverse=True)
     arm = box(-60, 20, 0.5, 26)
     field = Field(box(0, 0, 120, 80).union(arm))
     one_cell = plan_cell(field.boundary, machine)
@@ -310,8 +311,23 @@ def test_an_arm_the_one_cell_plan_leaves_out_is_planned_as_a_cell_of_its_own() -
         math.dist(a.geometry.coords[-1], b.geometry.coords[0]) < 1e-6
         for a, b in zip(plan.segments, plan.segments[1:], strict=False)
     )
-    # turning round at the dead end is not possible going forward: marked, not hidden
-    assert plan.metrics.sharp_corners == len(sharp_corners(plan.segments, 5.0)) >= 1
+    assert plan.metrics.sharp_corners == len(sharp_corners(plan.segments, 5.0)) == 0
+
+
+def test_a_dead_end_arm_a_forward_machine_cannot_turn_in_is_given_up_not_driven() -> None:
+    # the same arm: going forward, no turn of R = 5 m fits in it, so any work in it ends in a
+    # turn on the spot; the plan leaves it and stays drivable
+    machine = Machine(width_m=3.0, turn_radius_m=5.0)
+    arm = box(-60, 20, 0.5, 26)
+    field = Field(box(0, 0, 120, 80).union(arm))
+    plan = plan_coverage(field, machine)
+    assert sharp_corners(plan.segments, 5.0) == []
+    assert plan.metrics.sharp_corners == 0
+    work = [s.geometry for s in plan.segments if s.kind is SegmentKind.WORK]
+    sweep = shapely.union_all(shapely.buffer(work, 1.5, cap_style="flat"))
+    rest = field.boundary.difference(arm)
+    assert sweep.intersection(rest).area > 0.98 * rest.area
+    assert plan.metrics.outside_area_m2 < 0.5
 
 
 def test_without_deadlines_a_field_gets_the_same_plan_on_every_run(monkeypatch):

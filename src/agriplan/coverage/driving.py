@@ -233,19 +233,48 @@ def make_drivable(
     step: float,
     budget_s: float = math.inf,
 ) -> list[Segment]:
-    """The route with the sharp corners of its manoeuvres and transits driven out where that
-    can be done by working a little less.
+    """The route with the sharp corners of its manoeuvres and transits driven out, working a
+    little less where that is what it takes.
 
     Each run of non-work segments holding a sharp corner (:mod:`agriplan.coverage.drivable`:
     where no manoeuvre of the turning radius fits) is driven again with the tool lifted
     earlier on the work before it and/or lowered later on the work after it, as little as
-    gives a drivable connection (:func:`_drivable_run`); where none does, the run stays as it
-    was (and is counted in the metrics), and so do the runs not reached within ``budget_s``
-    seconds. Kinks inside work segments are left as they are.
+    gives a drivable connection (:func:`_drivable_run`). Where none does, the work that leads
+    into the dead end is given up: up to :data:`MAX_DROPPED` consecutive work segments around
+    the run and :data:`MAX_DROPPED_M` metres, the fewest metres first (never the route's first
+    or last work), joined by a drivable transit. A run none of that mends stays as it was (and
+    is counted in the metrics), and so do the runs not reached within ``budget_s`` seconds.
+    Kinks inside work segments are left as they are.
     """
     deadline = time.perf_counter() + budget_s
-    r = machine.turn_radius_m
     out = list(segments)
+    hopeless: set[tuple[float, ...]] = set()
+    while time.perf_counter() <= deadline:
+        runs = [
+            run for run in _sharp_runs(out, machine.turn_radius_m) if _key(out, run) not in hopeless
+        ]
+        if not runs:
+            break
+        dropped = False
+        for lo, hi in sorted(runs, reverse=True):  # from the end: earlier indices stay valid
+            before = out[lo - 1] if lo > 0 else None
+            after = out[hi + 1] if hi + 1 < len(out) else None
+            fix = _drivable_run(before, after, out[lo : hi + 1], tg, machine, step, deadline)
+            if fix is not None:
+                out[lo - (before is not None) : hi + 1 + (after is not None)] = fix
+                continue
+            shorter = _dropped_work(out, lo, tg, machine, step, deadline)
+            if shorter is not None:
+                out, dropped = shorter, True
+                break  # indices moved: find the runs again
+            hopeless.add(_key(out, (lo, hi)))
+        if not dropped:
+            break
+    return out
+
+
+def _sharp_runs(out: Sequence[Segment], r: float) -> set[tuple[int, int]]:
+    """First and last index of each run of non-work segments holding a sharp corner."""
     runs = set()
     for a, b in sharp_corner_segments(out, r):
         i = a if out[a].kind is not SegmentKind.WORK else b
@@ -257,13 +286,49 @@ def make_drivable(
         while hi + 1 < len(out) and out[hi + 1].kind is not SegmentKind.WORK:
             hi += 1
         runs.add((lo, hi))
-    for lo, hi in sorted(runs, reverse=True):  # from the end: earlier indices stay valid
-        before = out[lo - 1] if lo > 0 else None
-        after = out[hi + 1] if hi + 1 < len(out) else None
-        fix = _drivable_run(before, after, out[lo : hi + 1], tg, machine, step, deadline)
+    return runs
+
+
+def _key(out: Sequence[Segment], run: tuple[int, int]) -> tuple[float, ...]:
+    """Where a run starts and ends (what identifies it once indices have moved)."""
+    a, b = out[run[0]].start, out[run[1]].end
+    return tuple(round(v, 3) for v in (a.x, a.y, b.x, b.y))
+
+
+MAX_DROPPED = 3
+"""Most consecutive work segments given up to reach a drivable connection."""
+MAX_DROPPED_M = 80.0
+"""Most metres of work given up for one connection (what trimming both ends may give up): a
+dead end that costs more stays, to be driven by hand, rather than lose that much work."""
+
+
+def _dropped_work(
+    out: list[Segment],
+    lo: int,
+    tg: TransitGraph,
+    machine: Machine,
+    step: float,
+    deadline: float,
+) -> list[Segment] | None:
+    """The route without the fewest metres of work around the run of non-work segments that
+    starts at ``out[lo]`` whose removal gives a drivable connection across, or None."""
+    work = [i for i, s in enumerate(out) if s.kind is SegmentKind.WORK]
+    p = sum(1 for i in work if i < lo)  # position in ``work`` of the work just after the run
+    # work stays on both sides: the route keeps its first and last work (and their headings)
+    windows = [
+        (i, j)
+        for i in range(max(1, p - MAX_DROPPED), p + 1)
+        for j in range(max(i, p - 1), min(i + MAX_DROPPED, len(work) - 1))
+    ]
+    lost = {ij: sum(out[work[k]].length_m for k in range(ij[0], ij[1] + 1)) for ij in windows}
+    for i, j in sorted((ij for ij in windows if lost[ij] <= MAX_DROPPED_M), key=lost.__getitem__):
+        if time.perf_counter() > deadline:
+            return None
+        before, after = out[work[i - 1]], out[work[j + 1]]
+        fix = _joined(before, after, tg, machine, step)
         if fix is not None:
-            out[lo - (before is not None) : hi + 1 + (after is not None)] = fix
-    return out
+            return [*out[: work[i - 1]], *fix, *out[work[j + 1] + 1 :]]
+    return None
 
 
 def mending_budget(until: float) -> float:
@@ -313,11 +378,9 @@ def _drivable_run(
             link = transit_segments(tg, a, b, machine, step)
         except UnreachableError:
             return None  # from the trimmed ends the way runs through a neck too narrow
-        ends = [s for s in (head, *link, tail) if s is not None]
-        # the connection and the last and first R of the work either side
-        near = [_trimmed(ends[0], max(0.0, ends[0].length_m - r), 0.0) or ends[0], *ends[1:]]
-        near[-1] = _trimmed(near[-1], 0.0, max(0.0, near[-1].length_m - r)) or near[-1]
-        return None if sharp_corners(near, r) else ends
+        if _sharp_near(head, link, tail, r):
+            return None
+        return [s for s in (head, *link, tail) if s is not None]
 
     best: tuple[float, list[Segment]] | None = None
     for share_before, share_after in _TRIM_SHARES:
@@ -347,6 +410,32 @@ def _drivable_run(
         if found is not None and (best is None or lost < best[0]):
             best = (lost, found)
     return best[1] if best else None
+
+
+def _joined(
+    before: Segment, after: Segment, tg: TransitGraph, machine: Machine, step: float
+) -> list[Segment] | None:
+    """``before``, a transit, ``after``; None when no drivable transit joins them."""
+    try:
+        link = transit_segments(tg, before.end, after.start, machine, step)
+    except UnreachableError:
+        return None
+    if _sharp_near(before, link, after, machine.turn_radius_m):
+        return None
+    return [before, *link, after]
+
+
+def _sharp_near(
+    before: Segment | None, link: list[Segment], after: Segment | None, r: float
+) -> bool:
+    """Whether a connection, with the last and first R of the work either side, holds a
+    sharp corner."""
+    near = list(link)
+    if before is not None:
+        near.insert(0, _trimmed(before, max(0.0, before.length_m - r), 0.0) or before)
+    if after is not None:
+        near.append(_trimmed(after, 0.0, max(0.0, after.length_m - r)) or after)
+    return bool(sharp_corners(near, r))
 
 
 def _trimmed(seg: Segment, from_start_m: float, from_end_m: float) -> Segment | None:
