@@ -13,6 +13,7 @@ from shapely.geometry import LineString
 
 from agriplan.coverage.drivable import DRIVE_TOLERANCE_M, sharp_corners
 from agriplan.coverage.driving import curve_segments
+from agriplan.coverage.transit import TransitGraph
 from agriplan.coverage.turns import connect
 from agriplan.coverage.types import Pose, Segment, SegmentKind
 
@@ -106,6 +107,20 @@ def _route_into_a_wall(region_x_max: float) -> tuple[list[Segment], object]:
     return [out, *link, back], (tg, machine)
 
 
+def _assert_joined_and_clear(
+    route: list[Segment], tg: TransitGraph, start: tuple[float, float], end: tuple[float, float]
+) -> None:
+    """The route starts and ends where it did, its segments join, and every manoeuvre and
+    transit stays in the transit graph's clear region."""
+    assert math.dist(route[0].geometry.coords[0], start) < 1e-9
+    assert math.dist(route[-1].geometry.coords[-1], end) < 1e-9
+    for a, b in itertools.pairwise(route):
+        assert math.dist(a.geometry.coords[-1], b.geometry.coords[0]) < 1e-6
+    assert tg.clear is not None
+    clear = tg.clear.buffer(1e-6)
+    assert all(clear.covers(s.geometry) for s in route if s.kind is not SegmentKind.WORK)
+
+
 def test_make_drivable_gives_up_a_little_work_for_a_turn_that_fits() -> None:
     from agriplan.coverage.driving import MAX_TRIM_M, make_drivable
 
@@ -117,13 +132,7 @@ def test_make_drivable_gives_up_a_little_work_for_a_turn_that_fits() -> None:
     assert [s.track for s in work] == [0, 1]
     given_up = 100.0 - sum(s.length_m for s in work)
     assert 0 < given_up <= 2 * MAX_TRIM_M
-    assert math.dist(fixed[0].geometry.coords[0], (0, 0)) < 1e-9
-    assert math.dist(fixed[-1].geometry.coords[-1], (0, 3)) < 1e-9
-    for a, b in itertools.pairwise(fixed):
-        assert math.dist(a.geometry.coords[-1], b.geometry.coords[0]) < 1e-6
-    assert all(
-        tg.clear.buffer(1e-6).covers(s.geometry) for s in fixed if s.kind is not SegmentKind.WORK
-    )
+    _assert_joined_and_clear(fixed, tg, (0, 0), (0, 3))
 
 
 def test_make_drivable_leaves_a_route_it_cannot_mend() -> None:
@@ -165,13 +174,7 @@ def test_make_drivable_gives_up_the_work_that_leads_into_a_dead_end() -> None:
     fixed = make_drivable(route, tg, machine, 0.5)
     assert sharp_corners(fixed, 5.0) == []
     assert [s.track for s in fixed if s.kind is SegmentKind.WORK] == [0, 3]
-    assert math.dist(fixed[0].geometry.coords[0], (5, 5)) < 1e-9
-    assert math.dist(fixed[-1].geometry.coords[-1], (5, 35)) < 1e-9
-    for a, b in itertools.pairwise(fixed):
-        assert math.dist(a.geometry.coords[-1], b.geometry.coords[0]) < 1e-6
-    assert all(
-        tg.clear.buffer(1e-6).covers(s.geometry) for s in fixed if s.kind is not SegmentKind.WORK
-    )
+    _assert_joined_and_clear(fixed, tg, (5, 5), (5, 35))
 
 
 def test_a_narrow_neck_planned_across_is_planned_lengthwise_instead() -> None:
