@@ -19,7 +19,8 @@ with obstacles or shapes the tracks do not cross in one piece:
 5. a field with one smooth border is also planned along offset curves of it
    (:mod:`agriplan.coverage.curved`); the route the objective prefers is kept, unworked ground
    counting as the work it still needs;
-6. the route's sharp corners are mended where working a little less makes them drivable
+6. the route's sharp corners are mended where working a little less makes them drivable, and
+   the few tracks that lead into a dead end are given up
    (:func:`agriplan.coverage.driving.make_drivable`), and the route is checked
    (:func:`agriplan.coverage.check.check_plan`): consecutive segments join, no path inside an
    obstacle, nothing swept outside the boundary. A plan that fails raises
