@@ -39,7 +39,7 @@ def test_geojson_kinds_and_crs(plan, tmp_path) -> None:
     path = plan_to_geojson(plan, tmp_path / "plan.geojson")
     df = gpd.read_file(path)
     assert df.crs.to_epsg() == 4326
-    assert set(df["kind"]) == {"headland", "track", "segment"}
+    assert set(df["kind"]) == {"headland", "track", "segment", "unworked"}
     seg = df[df["kind"] == "segment"].sort_values("order")
     assert list(seg["order"]) == list(range(len(plan.segments)))
     assert set(seg["type"]) <= {"work", "turn", "transit"}
@@ -50,6 +50,11 @@ def test_geojson_kinds_and_crs(plan, tmp_path) -> None:
     assert utm.crs.to_epsg() == 32632
     work = utm[(utm["kind"] == "segment") & (utm["type"] == "work")]
     assert work.length.sum() == pytest.approx(plan.metrics.working_length_m, rel=1e-6)
+    # what the route leaves unworked is the field less what the metrics count as covered
+    left = utm[utm["kind"] == "unworked"]
+    m = plan.metrics
+    assert left.area.sum() == pytest.approx(m.field_area_m2 - m.covered_area_m2, abs=1.0)
+    assert list(left["index"]) == list(range(len(left)))
 
 
 def test_waypoints_spacing_and_columns(plan, tmp_path) -> None:

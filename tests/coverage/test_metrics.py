@@ -5,9 +5,9 @@ from __future__ import annotations
 import math
 
 import pytest
-from shapely.geometry import LineString, box
+from shapely.geometry import LineString, Point, box
 
-from agriplan.coverage.metrics import compute_metrics, count_turns
+from agriplan.coverage.metrics import MIN_UNWORKED_M2, compute_metrics, count_turns, unworked_area
 from agriplan.coverage.types import Segment, SegmentKind
 from agriplan.geo.field import Field
 from agriplan.machine import Machine
@@ -59,3 +59,26 @@ def test_count_turns_counts_runs() -> None:
     t = Segment(SegmentKind.TURN, LineString([(0, 0), (1, 0)]), 0, 0, False)
     w = _work((1, 0), (2, 0))
     assert count_turns([w, t, t, w, t, w]) == 2
+
+
+def test_the_unworked_parts_of_a_rectangle_are_its_corner_tips_and_crescents() -> None:
+    from agriplan.coverage import plan_coverage
+
+    # a forward-only machine rounds each right-angled corner of its three headland passes:
+    # the outer pass leaves a tip (1 - pi/4)(R + w/2)^2, each inner one a crescent
+    # 2 R w (1 - pi/4) (the arcs are sampled, so a little more)
+    machine = Machine(3.0, 5.0)
+    field = Field(box(0, 0, 100, 60))
+    plan = plan_coverage(field, machine)
+    parts = unworked_area(field, machine, plan.segments)
+    m = plan.metrics
+    assert sum(p.area for p in parts) == pytest.approx(m.field_area_m2 - m.covered_area_m2, abs=1.0)
+    assert all(p.area >= MIN_UNWORKED_M2 for p in parts)
+    assert [p.area for p in parts] == sorted((p.area for p in parts), reverse=True)
+    tip = (1 - math.pi / 4) * (5.0 + 1.5) ** 2
+    corners = [(0, 0), (100, 0), (0, 60), (100, 60)]
+    tips = parts[:4]
+    assert all(tip <= p.area <= 1.05 * tip for p in tips)
+    assert sorted(min(corners, key=lambda c: p.distance(Point(c))) for p in tips) == sorted(corners)
+    crescent = 2 * 5.0 * 3.0 * (1 - math.pi / 4)
+    assert all(crescent <= p.area <= 1.05 * crescent for p in parts[4:12])

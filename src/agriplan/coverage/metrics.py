@@ -15,11 +15,13 @@ from agriplan.geo.field import Field
 from agriplan.machine import Machine
 
 __all__ = [
+    "MIN_UNWORKED_M2",
     "compute_metrics",
     "count_turns",
     "robust_intersection",
     "robust_union",
     "swept_area",
+    "unworked_area",
 ]
 
 UNION_GRID_M = 1e-6
@@ -53,6 +55,30 @@ def robust_intersection(a: BaseGeometry, b: BaseGeometry) -> BaseGeometry:
         return a.intersection(b)
     except shapely.errors.GEOSException:
         return shapely.intersection(a, b, grid_size=UNION_GRID_M)
+
+
+MIN_UNWORKED_M2 = 0.5
+"""Unworked parts smaller than this are left out of :func:`unworked_area`, m² (slivers
+between strips that meet, and specks too small to send anyone to)."""
+
+
+def unworked_area(
+    field: Field, machine: Machine, segments: Sequence[Segment]
+) -> list[BaseGeometry]:
+    """The parts of the workable field that no work segment of the route sweeps, largest
+    first, each at least :data:`MIN_UNWORKED_M2` (planning CRS): what is left for another
+    pass or for working by hand."""
+    workable = field.workable
+    work = [s for s in segments if s.kind is SegmentKind.WORK]
+    left = (
+        shapely.difference(
+            workable, robust_union(swept_area(work, machine.width_m)), grid_size=UNION_GRID_M
+        )
+        if work
+        else workable
+    )
+    parts = [g for g in getattr(left, "geoms", [left]) if g.geom_type == "Polygon"]
+    return sorted((g for g in parts if g.area >= MIN_UNWORKED_M2), key=lambda g: -g.area)
 
 
 def _within(geoms: np.ndarray, region: BaseGeometry) -> np.ndarray:

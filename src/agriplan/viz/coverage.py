@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from agriplan.coverage.metrics import unworked_area
 from agriplan.coverage.types import MOP_UP_LABEL, CoveragePlan, SegmentKind
 
 __all__ = ["plot_plan"]
@@ -14,6 +15,7 @@ _COLOURS = {
     SegmentKind.TRANSIT: "#3b6fc4",
 }
 _MOP_UP_COLOUR = "#8e44ad"
+_UNWORKED_COLOUR = "#e04040"
 
 
 def plot_plan(
@@ -21,15 +23,17 @@ def plot_plan(
 ) -> Path:
     """Draw ``plan`` into a PNG file and return its path.
 
-    Field boundary and obstacles in black, headlands (T-areas) shaded, cells outlined when
-    there are several, the route coloured by segment type (work green, turn orange, transit
-    blue, mop-up passes purple, reverse dashed), start (circle) and end (square) marked. Axes
+    Field boundary and obstacles in black, headlands (T-areas) shaded, the ground the route
+    leaves unworked in red, cells outlined when there are several, the route coloured by
+    segment type (work green, turn orange, transit blue, mop-up passes purple, reverse
+    dashed), start (circle) and end (square) marked. Axes
     in the planning CRS, metres.
     """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from shapely.plotting import plot_polygon
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -46,6 +50,16 @@ def plot_plan(
             for cell in plan.cells:
                 x, y = cell.exterior.xy
                 ax.plot(x, y, color="#999999", lw=0.8, ls="--", zorder=2)
+        for i, part in enumerate(unworked_area(plan.field, plan.machine, plan.segments)):
+            plot_polygon(  # holes and all: the part round an obstacle
+                part,
+                ax=ax,
+                add_points=False,
+                facecolor=_UNWORKED_COLOUR,
+                edgecolor="none",
+                zorder=2,
+                label="unworked" if i == 0 else "_",
+            )
         x, y = b.exterior.xy
         ax.plot(x, y, color="black", lw=1.5, zorder=3)
         for obs in plan.field.obstacles:
