@@ -12,7 +12,6 @@ import shapely
 from pyproj import CRS
 
 from agriplan.coverage.drivable import sharp_corners
-from agriplan.coverage.metrics import unworked_area
 from agriplan.coverage.types import CoveragePlan, SegmentKind
 from agriplan.errors import InvalidInputError
 
@@ -30,7 +29,7 @@ def plan_features(plan: CoveragePlan) -> list[tuple[Any, dict[str, Any]]]:
     or ``sharp_corner`` (a point where the route turns faster than the turning radius allows,
     with ``excess_deg``, the heading change beyond it: :mod:`agriplan.coverage.drivable`) or
     ``unworked`` (a part of the field the route leaves unworked, largest first, with
-    ``index`` and ``area_m2``: :func:`agriplan.coverage.metrics.unworked_area`).
+    ``index`` and ``area_m2``: :attr:`CoveragePlan.unworked`).
     """
     feats: list[tuple[Any, dict[str, Any]]] = []
     for i, poly in enumerate(plan.headlands):
@@ -74,7 +73,7 @@ def plan_features(plan: CoveragePlan) -> list[tuple[Any, dict[str, Any]]]:
                 {"kind": "sharp_corner", "excess_deg": round(math.degrees(excess), 1)},
             )
         )
-    for i, part in enumerate(unworked_area(plan.field, plan.machine, plan.segments)):
+    for i, part in enumerate(plan.unworked):
         feats.append((part, {"kind": "unworked", "index": i, "area_m2": round(part.area, 3)}))
     return feats
 

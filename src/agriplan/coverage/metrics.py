@@ -7,6 +7,7 @@ from collections.abc import Sequence
 import numpy as np
 import shapely
 import shapely.errors
+from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from agriplan.coverage.drivable import sharp_corners
@@ -62,9 +63,7 @@ MIN_UNWORKED_M2 = 0.5
 between strips that meet, and specks too small to send anyone to)."""
 
 
-def unworked_area(
-    field: Field, machine: Machine, segments: Sequence[Segment]
-) -> list[BaseGeometry]:
+def unworked_area(field: Field, machine: Machine, segments: Sequence[Segment]) -> list[Polygon]:
     """The parts of the workable field that no work segment of the route sweeps, largest
     first, each at least :data:`MIN_UNWORKED_M2` (planning CRS): what is left for another
     pass or for working by hand."""

@@ -10,6 +10,7 @@ import enum
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
+from functools import cached_property
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any, TypeVar
 
@@ -539,6 +540,14 @@ class CoveragePlan:
     strategy: str
     angle_rad: float = 0.0
     cell_plans: tuple[CellPlan, ...] = ()
+
+    @cached_property
+    def unworked(self) -> tuple[Polygon, ...]:
+        """The parts of the field the route leaves unworked, largest first
+        (:func:`agriplan.coverage.metrics.unworked_area`), worked out once per plan."""
+        from agriplan.coverage.metrics import unworked_area
+
+        return tuple(unworked_area(self.field, self.machine, self.segments))
 
     @property
     def start(self) -> Point:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from agriplan.coverage.metrics import unworked_area
 from agriplan.coverage.types import MOP_UP_LABEL, CoveragePlan, SegmentKind
 
 __all__ = ["plot_plan"]
@@ -50,7 +49,7 @@ def plot_plan(
             for cell in plan.cells:
                 x, y = cell.exterior.xy
                 ax.plot(x, y, color="#999999", lw=0.8, ls="--", zorder=2)
-        for i, part in enumerate(unworked_area(plan.field, plan.machine, plan.segments)):
+        for i, part in enumerate(plan.unworked):
             plot_polygon(  # holes and all: the part round an obstacle
                 part,
                 ax=ax,
