@@ -41,14 +41,15 @@ def _grid_share(region, polys, step: float) -> float:
 
 
 def covered_ratio(plan: CoveragePlan, step: float = 1.0) -> float:
-    """Share of the field under the implement along the work segments (grid of points)."""
+    """Share of the workable field (less its obstacles) under the implement along the work
+    segments (grid of points)."""
     half = 0.5 * plan.machine.width_m
     work = [
         s.geometry.buffer(half, cap_style="flat")
         for s in plan.segments
         if s.kind is SegmentKind.WORK
     ]
-    return _grid_share(plan.field.boundary, work, step)
+    return _grid_share(plan.field.workable, work, step)
 
 
 def outside_area(plan: CoveragePlan) -> float:

@@ -25,6 +25,8 @@ from agriplan.errors import InfeasiblePlanError, InvalidInputError
 from agriplan.geo.field import Field
 from agriplan.machine import Machine
 
+from .checks import covered_ratio
+
 DATA = Path(__file__).parent / "data"
 MACHINE = Machine(width_m=3.0, turn_radius_m=5.0)
 
@@ -77,13 +79,12 @@ def test_a_field_with_a_large_obstacle_is_planned_cell_by_cell_and_safely():
     assert plan.metrics.coverage_ratio > 0.97
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="a forward-only machine leaves the rounded corners of the cells' headland rings "
-    "unworked, so a rectangle with an obstacle stays just under the 99 % target",
-)
 def test_coverage_target_of_99_percent_on_a_field_with_an_obstacle():
-    assert _rectangle_with_obstacle()[1].metrics.coverage_ratio >= 0.99
+    # passes round the field and round the obstacle: only their rounded corners are left
+    field, plan = _rectangle_with_obstacle()
+    assert plan.metrics.coverage_ratio >= 0.99
+    assert covered_ratio(plan) >= 0.99  # the grid count agrees with the metrics
+    assert_safe(plan, field, MACHINE)
 
 
 def test_a_reversing_machine_reaches_99_percent_around_an_obstacle():

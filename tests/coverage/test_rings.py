@@ -6,6 +6,7 @@ import math
 
 import pytest
 import shapely
+import shapely.affinity
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from shapely.geometry import LinearRing, LineString, Polygon, box
@@ -99,6 +100,60 @@ def test_a_field_pinched_by_a_neck_gets_passes_round_each_part_one_part_after_th
     first_right = sides.index("right")
     assert all(s == "right" for s in sides[first_right:])
     assert sides[:first_right] and set(sides[:first_right]) <= {"left", "both"}
+
+
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    st.floats(60.0, 90.0),
+    st.floats(45.0, 55.0),
+    st.floats(15.0, 35.0),
+    st.floats(12.0, 20.0),
+    st.floats(0.0, math.pi),
+)
+def test_passes_round_an_obstacle_keep_off_it_and_are_drivable(
+    x: float, y: float, length: float, width: float, turn: float
+) -> None:
+    obstacle = shapely.affinity.rotate(
+        box(x - 0.5 * length, y - 0.5 * width, x + 0.5 * length, y + 0.5 * width),
+        turn,
+        "centroid",
+        use_radians=True,
+    )
+    region = Polygon(box(0, 0, 150, 100).exterior, [obstacle.exterior])
+    rings = field_rings(region, FORWARD, 3)
+    # the passes along the border enclose the obstacle too, and most of the field
+    around = [
+        r
+        for r in rings
+        if Polygon(r.coords).contains(obstacle) and Polygon(r.coords).area < 0.5 * region.area
+    ]
+    assert len(around) == 3  # one per width, like the passes along the border
+    for k, ring in enumerate(around):
+        assert ring.is_closed
+        # the nearest first, a width further out each: the implement clears the obstacle,
+        # and runs along its sides (a little wider where the rounded corners take them up)
+        gap = float(shapely.distance(obstacle, shapely.points(ring.coords)).min())
+        assert (k + 0.5) * 3.0 - 1e-3 <= gap <= (k + 0.5) * 3.0 + 0.25
+        assert sharp_corners([_as_segment(ring)], FORWARD.turn_radius_m) == []
+    # the cells inside leave room for the obstacle's passes
+    for part in inner_area(region, rings, FORWARD):
+        strips = shapely.union_all([r.buffer(1.5, cap_style="flat") for r in around])
+        assert part.intersection(strips).area < 1e-3
+        assert part.intersection(obstacle).area < 1e-6
+
+
+def test_a_field_with_an_obstacle_is_planned_inside_passes_round_both() -> None:
+    obstacle = box(60, 35, 90, 60)
+    field = Field(box(0, 0, 160, 100), obstacles=(obstacle,))
+    plan = plan_multicell(field, FORWARD)
+    assert plan.strategy.endswith(("rings+exact", "rings+ortools", "rings+geometric"))
+    # one headland band along the border and one round the obstacle, which it encloses
+    bands = [h for h in plan.headlands if h.interiors]
+    assert any(Polygon(h.interiors[0]).contains(obstacle) for h in bands)
+    assert len(bands) >= 2
+    for i, c in enumerate(plan.cells):
+        for d in plan.cells[i + 1 :]:
+            assert c.intersection(d).area < 1e-3
 
 
 def test_corner_tips_too_small_for_a_track_are_not_inside() -> None:

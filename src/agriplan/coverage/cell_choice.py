@@ -24,7 +24,13 @@ import shapely
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
-from agriplan.coverage.cells import polygons_of, split_concave
+from agriplan.coverage.cells import (
+    boustrophedon_cells,
+    candidate_angles,
+    narrowest_first,
+    polygons_of,
+    split_concave,
+)
 from agriplan.coverage.drivable import sharp_corners
 from agriplan.coverage.driving import (
     make_drivable,
@@ -199,7 +205,7 @@ def plan_cell_robust(
     if best.covered >= GOOD_CELL_COVERAGE * cell.area:
         return list(best.plans)
     if depth >= 2 or cell.area < 4 * (machine.turn_radius_m + w) ** 2:
-        return list(best.plans)
+        return list(best.plans) or _swept_pieces(cell, machine, options, region)
     if best.plans and time.perf_counter() > deadline:
         return list(best.plans)
     pieces, _ = split_concave(
@@ -226,6 +232,22 @@ def plan_cell_robust(
     if out and _judge(out, cell, region, machine).score > best.score:
         return out
     return list(best.plans)
+
+
+def _swept_pieces(
+    cell: Polygon, machine: Machine, options: CoverageOptions, region: Polygon
+) -> list[CellPlan]:
+    """The plans of the cell's boustrophedon cells along its narrowest candidate direction
+    (each crossed in one piece by its tracks): the last resort for a cell no direction plans
+    whole, so that it is not left unworked."""
+    angles = narrowest_first(cell, candidate_angles(cell))
+    if not angles:
+        return []
+    plans = (
+        plan_once(piece, angles[0], machine, options, region)
+        for piece in boustrophedon_cells(cell, angles[0])
+    )
+    return [cp for cp in plans if cp is not None]
 
 
 def fewest_sharp(

@@ -37,6 +37,7 @@ __all__ = [
     "crosses_in_one_piece",
     "decompose",
     "merge_cells",
+    "narrowest_first",
     "polygons_of",
     "split_concave",
 ]
@@ -427,7 +428,7 @@ def _one_piece_angle(polygon: Polygon, angles: list[float], tolerance_m: float) 
     return None
 
 
-def _narrowest_first(polygon: Polygon, angles: list[float]) -> list[float]:
+def narrowest_first(polygon: Polygon, angles: list[float]) -> list[float]:
     """``angles`` ordered by the polygon's width across them (fewest tracks first)."""
     if not angles:
         return angles
@@ -716,7 +717,7 @@ def decompose(
 
     if not shape.interiors:
         # of the directions that cross it in one piece, the one with the fewest tracks
-        one = _one_piece_angle(shape, _narrowest_first(shape, angles), 0.0)
+        one = _one_piece_angle(shape, narrowest_first(shape, angles), 0.0)
         convex = shape.area >= 0.995 * shape.convex_hull.area
         if one is not None or convex:
             cells = (region,)
@@ -809,7 +810,7 @@ def _finish(
     out_angles: list[float | None] = []
     for cell, a in zip(final, merged_angles, strict=True):
         if a is None and cell.area < 0.995 * cell.convex_hull.area:
-            tries = _narrowest_first(cell, candidate_angles(cell))
+            tries = narrowest_first(cell, candidate_angles(cell))
             a = _one_piece_angle(cell, tries, DEFAULT_SIMPLIFY_M)
         out_angles.append(a)
     merged_angles = tuple(out_angles)

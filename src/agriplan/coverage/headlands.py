@@ -197,21 +197,67 @@ def rounded_pass(
     Without ``offset`` each disc runs through its corner, so the pass swings wide of it. With
     the pass's ``offset`` inside ``region``, a disc sits as far out as keeps the pass that far
     from the region's reflex vertex behind the corner (:func:`_hugging`): the pass then cuts
-    the corner instead, as close to the vertex as it runs to the sides."""
-    grown = largest_polygon(core.buffer(radius, quad_segs=_RING_RESOLUTION))
-    ring = orient(grown, 1.0).exterior
-    xy = np.asarray(ring.coords)[:-1]
-    if len(xy) < 3:
+    the corner instead, as close to the vertex as it runs to the sides.
+
+    A core with holes (a region round obstacles) keeps them: the concave corners of a hole's
+    ring (the obstacle's convex corners) are rounded the same way, so the pass round the
+    obstacle swings out past each corner of it."""
+    grown = orient(largest_polygon(core.buffer(radius, quad_segs=_RING_RESOLUTION)), 1.0)
+    discs: list[Polygon] = []
+    tips: list[Polygon] = []
+    for ring in (grown.exterior, *grown.interiors):
+        ring_discs, ring_tips = _corner_discs(np.asarray(ring.coords)[:-1], radius, offset, region)
+        discs.extend(ring_discs)
+        tips.extend(ring_tips)
+    if not discs:
         return grown
+    frame = shapely.box(*grown.buffer(3 * radius).bounds)
+    outside = frame.difference(grown)
+    if tips:
+        outside = outside.difference(shapely.union_all(tips))
+    outside = shapely.union_all([outside, *discs], grid_size=_GRID_M)
+    closed = outside.buffer(radius, quad_segs=_RING_RESOLUTION).buffer(
+        -radius, quad_segs=_RING_RESOLUTION
+    )
+    rounded = largest_polygon(_overlay(shapely.difference, frame, closed))
+    if rounded.is_empty:
+        return rounded
+    # where the closing's arcs meet the discs and the offset, centimetre zigzags are left
+    rounded = orient(rounded, 1.0)
+    shell = _unzigzagged(rounded.exterior)
+    if len(shell) < 3:
+        return rounded
+    holes = [h for h in map(_unzigzagged, rounded.interiors) if len(h) >= 3]
+    clean = Polygon(shell, holes)
+    return largest_polygon(clean if clean.is_valid else shapely.make_valid(clean))
+
+
+def _unzigzagged(ring: LinearRing) -> np.ndarray:
+    """The ring's vertices without those closer than :data:`_ZIGZAG_M` to the last kept."""
+    xy = np.asarray(ring.coords)[:-1]
+    keep = [0]
+    for i in range(1, len(xy)):
+        if math.hypot(*(xy[i] - xy[keep[-1]])) >= _ZIGZAG_M:
+            keep.append(i)
+    return xy[keep]
+
+
+def _corner_discs(
+    xy: np.ndarray, radius: float, offset: float | None, region: Polygon | None
+) -> tuple[list[Polygon], list[Polygon]]:
+    """The discs rounding the concave corners of one ring ``xy`` of a pass (the polygon on its
+    left), and the tips the pass cuts where a disc hugs a reflex vertex (:func:`_hugging`)."""
+    if len(xy) < 3:
+        return [], []
     d_in = xy - np.roll(xy, 1, axis=0)
     d_out = np.roll(xy, -1, axis=0) - xy
     cross = d_in[:, 0] * d_out[:, 1] - d_in[:, 1] * d_out[:, 0]
     dot = (d_in * d_out).sum(axis=1)
-    turn = np.arctan2(cross, dot)  # negative: a right turn, a concave corner of a CCW ring
+    turn = np.arctan2(cross, dot)  # negative: a right turn, a concave corner
     # a kink the machine drives by cutting it within the guidance tolerance needs no disc
     concave = np.nonzero(turn < -0.5 * _cut_angle(radius))[0]
     if len(concave) == 0:
-        return grown
+        return [], []
     u_in = d_in[concave] / np.hypot(*d_in[concave].T)[:, None]
     u_out = d_out[concave] / np.hypot(*d_out[concave].T)[:, None]
     # the bisector pointing out of the polygon: between the right normals of both edges
@@ -226,25 +272,7 @@ def rounded_pass(
         )
     centres = xy[concave] + (reach - sagitta - _INSIDE_M)[:, None] * normal
     discs = shapely.buffer(shapely.points(centres), radius, quad_segs=_RING_RESOLUTION)
-    frame = shapely.box(*grown.buffer(3 * radius).bounds)
-    outside = frame.difference(grown)
-    if tips:
-        outside = outside.difference(shapely.union_all(tips))
-    outside = shapely.union_all([outside, *discs], grid_size=_GRID_M)
-    closed = outside.buffer(radius, quad_segs=_RING_RESOLUTION).buffer(
-        -radius, quad_segs=_RING_RESOLUTION
-    )
-    rounded = largest_polygon(_overlay(shapely.difference, frame, closed))
-    if rounded.is_empty:
-        return rounded
-    # where the closing's arcs meet the discs and the offset, centimetre zigzags are left
-    xy = np.asarray(orient(rounded, 1.0).exterior.coords)[:-1]
-    keep = [0]
-    for i in range(1, len(xy)):
-        if math.hypot(*(xy[i] - xy[keep[-1]])) >= _ZIGZAG_M:
-            keep.append(i)
-    clean = Polygon(xy[keep]) if len(keep) >= 3 else rounded
-    return largest_polygon(clean if clean.is_valid else shapely.make_valid(clean))
+    return list(discs), tips
 
 
 def _hugging(

@@ -112,11 +112,11 @@ MOP_UP_SHARE = 0.8
 """Mop-up passes (:mod:`agriplan.coverage.mopup`) are tried until this share of the planning time
 aimed at (none on a field whose plan is later than that)."""
 RINGS_SOLIDITY = 0.97
-"""A field without obstacles whose area is under this share of its convex hull's is planned,
-for a forward-only machine, with headland passes all round it and its inside cut into cells
-(:mod:`agriplan.coverage.rings`); one closer to convex first with headlands round every cell
-(:func:`agriplan.coverage.cells.decompose`), as are fields with obstacles and machines that
-may reverse."""
+"""A field whose area (less its large obstacles) is under this share of its convex hull's is
+planned, for a forward-only machine, with headland passes all round it and round its
+obstacles and its inside cut into cells (:mod:`agriplan.coverage.rings`) first; one closer to
+convex first with headlands round every cell (:func:`agriplan.coverage.cells.decompose`). A
+machine that may reverse gets headlands round every cell."""
 SECOND_WAY_SHARE = 0.5
 """When the first of those two plans covers under
 :data:`~agriplan.coverage.cell_choice.GOOD_CELL_COVERAGE` of a field without obstacles and
@@ -792,11 +792,11 @@ def plan_multicell(
             refusals.append(err)  # raised when no other way gives a plan
             return None
 
-    # a field well short of its convex hull is cut into cells where headlands round every cell
-    # lose most, at the corners they round: it gets passes round the field first. A field
-    # with obstacles keeps headlands round every cell (the passes round the obstacles are
-    # theirs), and so does a machine that may reverse (it works their corners square).
-    ways = [straight] if large or machine.can_reverse else [straight, ringed]
+    # a field well short of its convex hull (or round obstacles) is cut into cells where
+    # headlands round every cell lose most, at the corners they round: it gets passes round
+    # the field and its obstacles first. A machine that may reverse keeps headlands round every
+    # cell (it works their corners square).
+    ways = [straight] if machine.can_reverse else [straight, ringed]
     if len(ways) > 1 and region_poly.area < RINGS_SOLIDITY * region_poly.convex_hull.area:
         ways.reverse()
     judge = _Judge(workable, machine, options)

@@ -37,8 +37,12 @@ def field_rings(region: Polygon, machine: Machine, passes: int) -> list[LineStri
     (:func:`agriplan.coverage.headlands.offset_pass`). Where a narrow neck splits the offset
     area, each part gets its own pass, and a part too narrow for a pass at some offset gets
     none there (its cells are then worked by tracks alone). The passes run counter-clockwise
-    and come part by part (the largest first), outermost first within a part. ``region`` has
-    no holes (a field with obstacles keeps headlands round every cell).
+    and come part by part (the largest first), outermost first within a part.
+
+    Round the holes of ``region`` (obstacles) run passes of their own at the same offsets,
+    swinging out past the obstacles' corners (:func:`~agriplan.coverage.headlands.rounded_pass`);
+    they come after the passes along the border, obstacle by obstacle, the nearest to it
+    first, and run clockwise (the field on their left, as on the others).
     """
     w, r = machine.width_m, machine.turn_radius_m
     region = _gridless(region)
@@ -54,7 +58,22 @@ def field_rings(region: Polygon, machine: Machine, passes: int) -> list[LineStri
         if not level:
             break
         found.extend(level)
-    return [LineString(poly.exterior.coords) for poly in _nested_order(found)]
+    nested = _nested_order(found)
+    return [LineString(p.exterior.coords) for p in nested] + _obstacle_rings(found, region)
+
+
+def _obstacle_rings(found: list[tuple[int, Polygon]], region: Polygon) -> list[LineString]:
+    """The holes of the pass polygons (the passes round the obstacles of ``region``), grouped
+    by the first obstacle each encloses, the nearest to it first."""
+    obstacles = [Polygon(hole).representative_point() for hole in region.interiors]
+    rings: list[tuple[int, int, LineString]] = []
+    for k, poly in found:
+        for hole in poly.interiors:
+            inside = Polygon(hole)
+            first = next((i for i, p in enumerate(obstacles) if inside.covers(p)), None)
+            if first is not None:
+                rings.append((first, k, LineString(hole.coords)))
+    return [ring for _, _, ring in sorted(rings, key=lambda t: (t[0], t[1]))]
 
 
 def _nested_order(found: list[tuple[int, Polygon]]) -> list[Polygon]:
@@ -129,9 +148,10 @@ def ring_plan(
     if not segments:
         return None
     cost = plan_cost(segments, objective)
+    bands = _swept_bands(rings, region, machine.width_m)
     return CellPlan(
-        cell=region,
-        headlands=(),
+        cell=bands[0] if bands else region,
+        headlands=tuple(bands),
         tracks=tuple(tracks),
         segments=tuple(segments),
         start=segments[0].start,
@@ -141,5 +161,18 @@ def ring_plan(
         angle_rad=0.0,
         headland_passes=len(rings),
         strategy_costs={Strategy.BOUSTROPHEDON.value: cost},
-        working_area=region,
+        working_area=bands[0] if bands else region,
     )
+
+
+def _swept_bands(rings: list[LineString], region: Polygon, width_m: float) -> list[Polygon]:
+    """The ground the rings' implement strips sweep within ``region``, largest part first
+    (the band along the border, then those round the obstacles): the rings' headlands, the
+    first their cell, beside the cells inside them."""
+    strips = shapely.buffer(
+        np.array(rings, dtype=object), 0.5 * width_m, cap_style="flat", join_style="round"
+    )
+    band = shapely.intersection(
+        shapely.union_all(strips, grid_size=_GRID_M), _gridless(region), grid_size=_GRID_M
+    )
+    return sorted(polygons_of(band, min_area_m2=0.0), key=lambda p: -p.area)
