@@ -5,7 +5,10 @@ with obstacles or shapes the tracks do not cross in one piece:
 
 1. small obstacles (a pylon, a tree: at most ``small_obstacle_m`` across) are left in the cells
    and bypassed by local side-steps (:mod:`agriplan.coverage.obstacles`);
-2. the rest of the workable area is cut into cells (:func:`agriplan.coverage.cells.decompose`);
+2. the rest of the workable area is cut into cells (:func:`agriplan.coverage.cells.decompose`),
+   each with its own headlands; for a forward-only machine on a concave field or one with
+   large obstacles, the area inside headland passes round the field and round each obstacle
+   is cut instead (:mod:`agriplan.coverage.rings`), and the better of the two routes kept;
 3. each cell is planned once (:func:`agriplan.coverage.cell_choice.plan_cell_robust`) in the
    direction the decomposition chose (short ordering time limits); then, while the time budget
    (most of ``effort_s``) lasts, the cells covered below 97 % (most unworked area first) get
