@@ -204,7 +204,9 @@ def plan_cell_robust(
         best = _fitting(best, _shuttles(cell, machine, region, fixed), region, machine)
     if best.covered >= GOOD_CELL_COVERAGE * cell.area:
         return list(best.plans)
-    if depth >= 2 or cell.area < 4 * (machine.turn_radius_m + w) ** 2:
+    if cell.area < 4 * (machine.turn_radius_m + w) ** 2:
+        return list(best.plans)
+    if depth >= 2:
         return list(best.plans) or _swept_pieces(cell, machine, options, region)
     if best.plans and time.perf_counter() > deadline:
         return list(best.plans)
