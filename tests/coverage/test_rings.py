@@ -244,6 +244,32 @@ def test_the_rings_are_worked_one_after_another_and_end_where_the_work_inside_st
     assert math.dist((cp.start.x, cp.start.y), (60.0, 1.5)) < 1e-3
 
 
+def test_a_reversing_machine_works_the_corners_of_the_rings_square() -> None:
+    field = box(0, 0, 120, 80)
+    reversing = FORWARD.with_(can_reverse=True)
+    rings = field_rings(field, reversing, 3)
+    tg = transit_graph(field, 1.5)
+
+    def corner_share(square: bool) -> float:
+        cp = ring_plan(rings, field, reversing, tg, Objective.NONWORKING, (60.0, 12.0), square)
+        assert cp is not None
+        assert_path_continuous(cp.segments)
+        swept = shapely.union_all(
+            [s.geometry.buffer(1.5, cap_style="flat") for s in cp.segments if s.tool_on]
+        )
+        # nothing outside, and the reverse pieces are driven with the tool lifted
+        assert swept.difference(field).area < 1e-3
+        assert all(not s.tool_on for s in cp.segments if s.reverse)
+        corners = shapely.union_all(
+            [box(x, y, x + 9, y + 9) for x in (0, 111) for y in (0, 71)]
+        )  # the four corner squares of the three passes
+        return swept.intersection(corners).area / corners.area
+
+    rounded, squared = corner_share(False), corner_share(True)
+    assert rounded < 0.8  # tips and crescents left at every corner
+    assert squared > 0.99
+
+
 def test_a_cell_without_headlands_turns_and_sweeps_into_its_neighbours() -> None:
     # a parallelogram cell, its ends oblique to the tracks, in a region with room around it
     cell = Polygon([(20, 20), (100, 20), (110, 50), (30, 50)])

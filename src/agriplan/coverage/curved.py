@@ -201,12 +201,16 @@ def drive_tracks(
     region: Polygon,
     tg: TransitGraph | None = None,
     ring_lead_m: float = 0.0,
+    square: bool = False,
 ) -> tuple[list[Segment], list[Track]]:
     """Work the lines of ``items`` in order, each as it runs (a headland ring re-started where
     the machine is, or ``ring_lead_m`` on along it): a turn inside ``region`` between
     consecutive W-area tracks where one fits, else a transit (``tg``, the transit graph of
-    ``region``, built when not given)."""
-    from agriplan.coverage.route import curve_inside
+    ``region``, built when not given). With ``square``, a machine that may reverse works the
+    rounded corners of the headland rings square
+    (:func:`agriplan.coverage.corners.square_corners`)."""
+    from agriplan.coverage.corners import square_corners
+    from agriplan.coverage.route import curve_inside, sample_curve
     from agriplan.coverage.transit import transit_graph
     from agriplan.coverage.turns import Curve, connect
 
@@ -240,7 +244,22 @@ def drive_tracks(
                 segs = transit_segments(tg, pose, goal, machine, step)
             segments.extend(segs)
         out_tracks.append(Track(line, idx, role, 0))
-        segments.append(_work(line, idx))
+        fill = (
+            square_corners(line, w, r, region)
+            if square and machine.can_reverse and role is TrackRole.HEADLAND
+            else None
+        )
+        if fill is None:
+            segments.append(_work(line, idx))
+        else:
+            for k, piece in enumerate(fill.works):
+                if k:
+                    turn = fill.turns[k - 1]
+                    start = _work(piece, idx).start
+                    segments.extend(sample_curve(turn, start, SegmentKind.TURN, turn.label, step))
+                segments.append(_work(piece, idx))
+            xy = np.asarray(fill.works[-1].coords)
+            h1 = _headings(xy)[1]
         pose = Pose(float(xy[-1, 0]), float(xy[-1, 1]), h1)
     return segments, out_tracks
 

@@ -6,9 +6,9 @@ with obstacles or shapes the tracks do not cross in one piece:
 1. small obstacles (a pylon, a tree: at most ``small_obstacle_m`` across) are left in the cells
    and bypassed by local side-steps (:mod:`agriplan.coverage.obstacles`);
 2. the rest of the workable area is cut into cells (:func:`agriplan.coverage.cells.decompose`),
-   each with its own headlands; for a forward-only machine on a concave field or one with
-   large obstacles, the area inside headland passes round the field and round each obstacle
-   is cut instead (:mod:`agriplan.coverage.rings`), and the better of the two routes kept;
+   each with its own headlands; on a concave field or one with large obstacles, the area
+   inside headland passes round the field and round each obstacle is cut instead
+   (:mod:`agriplan.coverage.rings`), and the better of the two routes kept;
 3. each cell is planned once (:func:`agriplan.coverage.cell_choice.plan_cell_robust`) in the
    direction the decomposition chose (short ordering time limits); then, while the time budget
    (most of ``effort_s``) lasts, the cells covered below 97 % (most unworked area first) get
@@ -116,10 +116,9 @@ MOP_UP_SHARE = 0.8
 aimed at (none on a field whose plan is later than that)."""
 RINGS_SOLIDITY = 0.97
 """A field whose area (less its large obstacles) is under this share of its convex hull's is
-planned, for a forward-only machine, with headland passes all round it and round its
-obstacles and its inside cut into cells (:mod:`agriplan.coverage.rings`) first; one closer to
-convex first with headlands round every cell (:func:`agriplan.coverage.cells.decompose`). A
-machine that may reverse gets headlands round every cell."""
+planned with headland passes all round it and round its obstacles and its inside cut into
+cells (:mod:`agriplan.coverage.rings`) first; one closer to convex first with headlands round
+every cell (:func:`agriplan.coverage.cells.decompose`)."""
 SECOND_WAY_SHARE = 0.5
 """When the first of those two plans covers under
 :data:`~agriplan.coverage.cell_choice.GOOD_CELL_COVERAGE` of a field without obstacles and
@@ -543,7 +542,15 @@ def _ringed_route(
         return None
     try:
         near = segments[0].start if first else segments[-1].end
-        ring_cp = ring_plan(rings, drive_region, machine, tg, options.objective, (near.x, near.y))
+        ring_cp = ring_plan(
+            rings,
+            drive_region,
+            machine,
+            tg,
+            options.objective,
+            (near.x, near.y),
+            square=options.square_corners,
+        )
         if ring_cp is None:
             return None
         if small:
@@ -797,9 +804,8 @@ def plan_multicell(
 
     # a field well short of its convex hull (or round obstacles) is cut into cells where
     # headlands round every cell lose most, at the corners they round: it gets passes round
-    # the field and its obstacles first. A machine that may reverse keeps headlands round every
-    # cell (it works their corners square).
-    ways = [straight] if machine.can_reverse else [straight, ringed]
+    # the field and its obstacles first
+    ways = [straight, ringed]
     if len(ways) > 1 and region_poly.area < RINGS_SOLIDITY * region_poly.convex_hull.area:
         ways.reverse()
     judge = _Judge(workable, machine, options)

@@ -133,18 +133,22 @@ def ring_plan(
     tg: TransitGraph,
     objective: Objective,
     start_near: tuple[float, float] | None = None,
+    square: bool = False,
 ) -> CellPlan | None:
     """The rings worked one after another, outermost first; None when there are none.
 
     Each ring starts a little ahead of where the machine leaves the one before (two turning
     radii along it), so the lane change between them is a forward S-bend; the outermost
-    starts next to ``start_near`` when given (the rings end near where they start).
+    starts next to ``start_near`` when given (the rings end near where they start). With
+    ``square``, a machine that may reverse works their rounded corners square.
     """
     if not rings:
         return None
     first = rings[0] if start_near is None else ring_from(rings[0], np.asarray(start_near))
     items = [(first, TrackRole.HEADLAND)] + [(ring, TrackRole.HEADLAND) for ring in rings[1:]]
-    segments, tracks = drive_tracks(items, machine, region, tg, 2.0 * machine.turn_radius_m)
+    segments, tracks = drive_tracks(
+        items, machine, region, tg, 2.0 * machine.turn_radius_m, square=square
+    )
     if not segments:
         return None
     cost = plan_cost(segments, objective)
