@@ -9,7 +9,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from agriplan.coverage.turns import GEAR_CHANGE_COST_M, candidates, connect, turn_label
+from agriplan.coverage.turns import (
+    GEAR_CHANGE_COST_M,
+    REVERSE_COST,
+    candidates,
+    connect,
+    turn_label,
+)
 from agriplan.coverage.turns.classic import u_or_fishtail
 from agriplan.coverage.turns.curve import Curve, advance
 from agriplan.coverage.turns.dubins import dubins_candidates, dubins_path
@@ -105,6 +111,19 @@ def test_reeds_shepp_known_values() -> None:
     assert q.reverse_length_m == pytest.approx(q.length_m)
 
 
+def test_a_long_way_backwards_costs_more_than_a_loop_forwards() -> None:
+    start = Pose(0, 0, 0)
+    # 10 m straight behind: reversing is the cheapest way
+    near = candidates(start, Pose(-10, 0, 0), R, True)[0]
+    assert near.length_m == pytest.approx(10.0) and near.reverse_length_m == pytest.approx(10.0)
+    # 60 m behind: still the shortest way, but a forward loop costs less than 60 m backwards
+    far = candidates(start, Pose(-60, 0, 0), R, True)
+    shortest = min(far, key=lambda c: c.length_m)
+    assert shortest.reverse_length_m == pytest.approx(60.0)
+    assert far[0].reverse_length_m < 1e-9
+    assert 60.0 < far[0].length_m < REVERSE_COST * 60.0
+
+
 def test_fishtail_when_reversing_and_narrow_spacing() -> None:
     c = u_or_fishtail(Pose(0, 0, 0), Pose(0, 3, math.pi), R)
     assert c is not None and c.label == "fishtail"
@@ -170,7 +189,10 @@ def test_reversing_candidates_are_distinct_and_include_every_dubins_and_reeds_sh
     have = set(shapes)
     for c in [*dubins_candidates(a, b, R), *reeds_shepp_candidates(a, b, R)]:
         assert tuple((s, round(v, 6)) for s, v in c.primitives) in have
-    costs = [c.length_m + GEAR_CHANGE_COST_M * c.gear_changes for c in got]
+    costs = [
+        c.length_m + (REVERSE_COST - 1) * c.reverse_length_m + GEAR_CHANGE_COST_M * c.gear_changes
+        for c in got
+    ]
     assert costs == sorted(costs)
 
 

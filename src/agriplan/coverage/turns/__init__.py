@@ -17,6 +17,7 @@ from agriplan.coverage.types import Pose
 
 __all__ = [
     "GEAR_CHANGE_COST_M",
+    "REVERSE_COST",
     "Curve",
     "advance",
     "candidates",
@@ -34,6 +35,10 @@ __all__ = [
 
 GEAR_CHANGE_COST_M = 5.0
 """Cost of stopping and changing between forward and reverse, in metres of driving."""
+REVERSE_COST = 2.0
+"""What a metre driven backwards costs in metres driven forwards: a driver reverses slowly,
+looking over the shoulder, so a long reverse leg is taken only where it saves a long way
+round."""
 
 
 def turn_label(curve: Curve) -> str:
@@ -49,7 +54,8 @@ def turn_label(curve: Curve) -> str:
 def candidates(start: Pose, goal: Pose, radius_m: float, can_reverse: bool) -> list[Curve]:
     """Every candidate manoeuvre from ``start`` to ``goal``, cheapest first.
 
-    The cost is the length plus :data:`GEAR_CHANGE_COST_M` per change of direction.
+    The cost is the length, each metre backwards counted :data:`REVERSE_COST` times, plus
+    :data:`GEAR_CHANGE_COST_M` per change of direction.
     """
     if radius_m <= 0:
         return [_pivot(start, goal)]
@@ -75,7 +81,11 @@ def _shape(curve: Curve) -> tuple[tuple[int, float], ...]:
 
 
 def _cost(curve: Curve) -> float:
-    return curve.length_m + GEAR_CHANGE_COST_M * curve.gear_changes
+    return (
+        curve.length_m
+        + (REVERSE_COST - 1.0) * curve.reverse_length_m
+        + GEAR_CHANGE_COST_M * curve.gear_changes
+    )
 
 
 def _pivot(start: Pose, goal: Pose) -> Curve:
