@@ -115,14 +115,14 @@ MOP_UP_SHARE = 0.8
 """Mop-up passes (:mod:`agriplan.coverage.mopup`) are tried until this share of the planning time
 aimed at (none on a field whose plan is later than that)."""
 RINGS_SOLIDITY = 0.97
-"""A field whose area (less its large obstacles) is under this share of its convex hull's is
-planned with headland passes all round it and round its obstacles and its inside cut into
+"""A field with large obstacles, or one whose area is under this share of its convex hull's,
+is planned with headland passes all round it and round its obstacles and its inside cut into
 cells (:mod:`agriplan.coverage.rings`) first; one closer to convex first with headlands round
 every cell (:func:`agriplan.coverage.cells.decompose`)."""
 SECOND_WAY_SHARE = 0.5
 """When the first of those two plans covers under
-:data:`~agriplan.coverage.cell_choice.GOOD_CELL_COVERAGE` of a field without obstacles and
-took under this share of the planning time aimed at, the field is also planned the other way,
+:data:`~agriplan.coverage.cell_choice.GOOD_CELL_COVERAGE` of the field and took under this
+share of the planning time aimed at, the field is also planned the other way,
 and the better route kept."""
 COVERAGE_MARGIN = 0.005
 """Share of the workable area by which one candidate route must cover more than another to win
@@ -806,17 +806,14 @@ def plan_multicell(
     # headlands round every cell lose most, at the corners they round: it gets passes round
     # the field and its obstacles first
     ways = [straight, ringed]
-    if len(ways) > 1 and region_poly.area < RINGS_SOLIDITY * region_poly.convex_hull.area:
+    if large or region_poly.area < RINGS_SOLIDITY * region_poly.convex_hull.area:
         ways.reverse()
     judge = _Judge(workable, machine, options)
     candidates = [ways[0]()]
     first = candidates[0]
-    if len(ways) > 1 and (
-        first is None
-        or (
-            time.perf_counter() - t0 < SECOND_WAY_SHARE * effort_s
-            and judge.worked(first[1]) < GOOD_CELL_COVERAGE * workable.area
-        )
+    if first is None or (
+        time.perf_counter() - t0 < SECOND_WAY_SHARE * effort_s
+        and judge.worked(first[1]) < GOOD_CELL_COVERAGE * workable.area
     ):
         candidates.append(ways[1]())
     chosen: list[CellPlan] = []
