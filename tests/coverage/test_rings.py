@@ -142,6 +142,21 @@ def test_passes_round_an_obstacle_keep_off_it_and_are_drivable(
         assert part.intersection(obstacle).area < 1e-6
 
 
+def test_passes_round_two_close_obstacles_merge_into_passes_round_both() -> None:
+    # 20 m apart: a pass k widths out needs 2 ((k + 0.5) w + R) between them to go round
+    # each alone (13 m, 19 m, 25 m): the first two do, the third goes round both
+    a, b = box(40, 40, 60, 60), box(80, 40, 100, 60)
+    region = Polygon(box(0, 0, 150, 100).exterior, [a.exterior, b.exterior])
+    rings = field_rings(region, FORWARD, 3)
+    around = [Polygon(r.coords) for r in rings if Polygon(r.coords).area < 0.5 * region.area]
+    alone = [p for p in around if p.contains(a) != p.contains(b)]
+    both = [p for p in around if p.contains(a) and p.contains(b)]
+    assert len(alone) == 4 and len(both) == 1
+    assert around.index(both[0]) == len(around) - 1  # driven once the passes round each are
+    for ring in rings:  # no pass touches either obstacle with its implement
+        assert ring.buffer(1.5, cap_style="flat").intersection(a.union(b)).area < 1e-6
+
+
 def test_a_field_with_an_obstacle_is_planned_inside_passes_round_both() -> None:
     obstacle = box(60, 35, 90, 60)
     field = Field(box(0, 0, 160, 100), obstacles=(obstacle,))

@@ -42,7 +42,8 @@ def field_rings(region: Polygon, machine: Machine, passes: int) -> list[LineStri
     Round the holes of ``region`` (obstacles) run passes of their own at the same offsets,
     swinging out past the obstacles' corners (:func:`~agriplan.coverage.headlands.rounded_pass`);
     they come after the passes along the border, obstacle by obstacle, the nearest to it
-    first, and run clockwise (the field on their left, as on the others).
+    first (passes that enclose several obstacles after the last of them), and run clockwise
+    (the field on their left, as on the others).
     """
     w, r = machine.width_m, machine.turn_radius_m
     region = _gridless(region)
@@ -64,15 +65,16 @@ def field_rings(region: Polygon, machine: Machine, passes: int) -> list[LineStri
 
 def _obstacle_rings(found: list[tuple[int, Polygon]], region: Polygon) -> list[LineString]:
     """The holes of the pass polygons (the passes round the obstacles of ``region``), grouped
-    by the first obstacle each encloses, the nearest to it first."""
+    by the last obstacle each encloses, the nearest to it first: an obstacle's own passes,
+    then those round it and the obstacles before it, once their passes merge."""
     obstacles = [Polygon(hole).representative_point() for hole in region.interiors]
     rings: list[tuple[int, int, LineString]] = []
     for k, poly in found:
         for hole in poly.interiors:
             inside = Polygon(hole)
-            first = next((i for i, p in enumerate(obstacles) if inside.covers(p)), None)
-            if first is not None:
-                rings.append((first, k, LineString(hole.coords)))
+            enclosed = [i for i, p in enumerate(obstacles) if inside.covers(p)]
+            if enclosed:
+                rings.append((enclosed[-1], k, LineString(hole.coords)))
     return [ring for _, _, ring in sorted(rings, key=lambda t: (t[0], t[1]))]
 
 
