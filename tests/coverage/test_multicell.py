@@ -227,9 +227,10 @@ def test_random_fields_with_holes_plan_safely_or_say_why_not(field):
         assert any(w in str(err) for w in ("radius", "separate", "narrower", "headland"))
         return
     assert_safe(plan, field, MACHINE)
-    # the issue asks 0.99; small fields cut into several cells lose the corners of every
-    # cell's headland rings, so only a lower bound is held here (see the report)
-    assert plan.metrics.coverage_ratio > 0.8
+    # the issue asks 0.99; a forward-only machine leaves the rounded corners of the passes
+    # round the field and the obstacles (sampled fields like these: median 0.992, lowest
+    # 0.966 of 60), so a lower bound with room is held here
+    assert plan.metrics.coverage_ratio > 0.95
 
 
 def test_lpis_parcels_with_holes_plan_without_error(shared_data):
