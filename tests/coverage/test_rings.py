@@ -166,6 +166,8 @@ def test_a_field_with_an_obstacle_is_planned_inside_passes_round_both() -> None:
     bands = [h for h in plan.headlands if h.interiors]
     assert any(Polygon(h.interiors[0]).contains(obstacle) for h in bands)
     assert len(bands) >= 2
+    # no slivers between neighbouring passes left as holes in them
+    assert all(Polygon(h).area >= 9.0 for b in plan.headlands for h in b.interiors)
     for i, c in enumerate(plan.cells):
         for d in plan.cells[i + 1 :]:
             assert c.intersection(d).area < 1e-3

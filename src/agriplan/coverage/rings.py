@@ -174,11 +174,16 @@ def ring_plan(
 def _swept_bands(rings: list[LineString], region: Polygon, width_m: float) -> list[Polygon]:
     """The ground the rings' implement strips sweep within ``region``, largest part first
     (the band along the border, then those round the obstacles): the rings' headlands, the
-    first their cell, beside the cells inside them."""
+    first their cell, beside the cells inside them. Holes smaller than a width squared (the
+    slivers between neighbouring passes) are filled."""
     strips = shapely.buffer(
         np.array(rings, dtype=object), 0.5 * width_m, cap_style="flat", join_style="round"
     )
     band = shapely.intersection(
         shapely.union_all(strips, grid_size=_GRID_M), _gridless(region), grid_size=_GRID_M
     )
-    return sorted(polygons_of(band, min_area_m2=0.0), key=lambda p: -p.area)
+    bands = [
+        Polygon(p.exterior, [h for h in p.interiors if Polygon(h).area >= width_m * width_m])
+        for p in polygons_of(band, min_area_m2=0.0)
+    ]
+    return sorted(bands, key=lambda p: -p.area)
