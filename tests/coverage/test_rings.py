@@ -142,6 +142,18 @@ def test_passes_round_an_obstacle_keep_off_it_and_are_drivable(
         assert part.intersection(obstacle).area < 1e-6
 
 
+def test_passes_keep_off_an_obstacle_whose_corner_tips_run_along_its_sides() -> None:
+    # a case where the tip a pass cuts at a corner ran along the obstacle's side: the overlay
+    # went invalid, part of the rounding disc was lost and a pass crossed the corner
+    obstacle = Polygon(
+        [(4.97359, -1.50952), (-3.67228, -2.37597), (-1.93939, -19.66770), (6.70648, -18.80126)]
+    )
+    region = Polygon(box(-60, -50, 60, 50).exterior, [obstacle.exterior])
+    for ring in field_rings(region, FORWARD, 3):  # (12 m2 swept over the obstacle before)
+        assert ring.buffer(1.5, cap_style="flat").intersection(obstacle).area < 1e-4
+        assert float(shapely.distance(ring, obstacle)) >= 1.5 - 1e-3
+
+
 def test_passes_round_two_close_obstacles_merge_into_passes_round_both() -> None:
     # 20 m apart: a pass k widths out needs 2 ((k + 0.5) w + R) between them to go round
     # each alone (13 m, 19 m, 25 m): the first two do, the third goes round both

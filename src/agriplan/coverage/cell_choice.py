@@ -207,7 +207,7 @@ def plan_cell_robust(
     if cell.area < 4 * (machine.turn_radius_m + w) ** 2:
         return list(best.plans)
     if depth >= 2:
-        return list(best.plans) or _swept_pieces(cell, machine, options, region)
+        return list(best.plans) or _swept_pieces(cell, fixed, machine, options, region)
     if best.plans and time.perf_counter() > deadline:
         return list(best.plans)
     pieces, _ = split_concave(
@@ -237,12 +237,16 @@ def plan_cell_robust(
 
 
 def _swept_pieces(
-    cell: Polygon, machine: Machine, options: CoverageOptions, region: Polygon
+    cell: Polygon,
+    fixed: float | None,
+    machine: Machine,
+    options: CoverageOptions,
+    region: Polygon,
 ) -> list[CellPlan]:
-    """The plans of the cell's boustrophedon cells along its narrowest candidate direction
-    (each crossed in one piece by its tracks): the last resort for a cell no direction plans
-    whole, so that it is not left unworked."""
-    angles = narrowest_first(cell, candidate_angles(cell))
+    """The plans of the cell's boustrophedon cells along the fixed direction, else its
+    narrowest candidate direction (each crossed in one piece by its tracks): the last resort
+    for a cell no direction plans whole, so that it is not left unworked."""
+    angles = [fixed] if fixed is not None else narrowest_first(cell, candidate_angles(cell))
     if not angles:
         return []
     plans = (

@@ -214,7 +214,9 @@ def rounded_pass(
     frame = shapely.box(*grown.buffer(3 * radius).bounds)
     outside = frame.difference(grown)
     if tips:
-        outside = outside.difference(shapely.union_all(tips))
+        # on the snap grid: a tip's leg along a hole's edge leaves a sliver that makes the
+        # plain difference invalid, and the union below would drop part of a disc
+        outside = shapely.make_valid(_overlay(shapely.difference, outside, shapely.union_all(tips)))
     outside = shapely.union_all([outside, *discs], grid_size=_GRID_M)
     closed = outside.buffer(radius, quad_segs=_RING_RESOLUTION).buffer(
         -radius, quad_segs=_RING_RESOLUTION
@@ -324,11 +326,12 @@ def _hugging(
 
 
 def within_offset(poly: Polygon, region: Polygon, offset: float) -> Polygon:
-    """A rounded pass's polygon cut back to ``offset`` inside ``region`` where it strays more
-    than :data:`_STRAY_M` closer to the boundary. The closing that rounds its concave corners
-    draws arcs as chords: the vertex where an arc meets a straight piece can sit a sagitta
-    (up to 2.5 cm) off, and tilt the whole straight piece towards the boundary."""
-    if poly.is_empty or not shapely.dwithin(poly.exterior, region.boundary, offset - _STRAY_M):
+    """A rounded pass's polygon cut back to ``offset`` inside ``region`` where it (its border or
+    a hole round an obstacle) strays more than :data:`_STRAY_M` closer to the boundary. The
+    closing that rounds its concave corners draws arcs as chords: the vertex where an arc
+    meets a straight piece can sit a sagitta (up to 2.5 cm) off, and tilt the whole straight
+    piece towards the boundary."""
+    if poly.is_empty or not shapely.dwithin(poly.boundary, region.boundary, offset - _STRAY_M):
         return poly
     # round about reflex vertices, as the true erosion is (chords within 2 mm of a 1.5 m arc)
     room = region.buffer(-offset, quad_segs=_ROOM_RESOLUTION)
