@@ -143,3 +143,23 @@ def test_a_pass_with_no_room_for_a_detour_is_cut_round_the_obstacle_and_joined()
     assert out.start == plan.start and out.end == plan.end
     # only the stretch round the obstacle is lost: about its width plus 1.5 sqrt 2 a side
     assert 190.0 < sum(s.geometry.length for s in work) < 199.0
+
+
+def test_a_pass_that_ends_beside_the_obstacle_still_reaches_its_end():
+    # the obstacle sits at the pass's end: the pass is cut short, and the transit given
+    # drives on to where the pass ended, so the path after it still joins
+    machine = Machine(width_m=3.0, turn_radius_m=5.0)
+    line = LineString([(0, 1.5), (100, 1.5)])
+    seg = Segment(SegmentKind.WORK, line, 0.0, 0.0, True, track=0)
+    plan = _plan_of(box(0, 0, 110, 3), (seg,))
+    obstacle = Point(101, 1.5).buffer(0.5)
+
+    def link(a: Pose, b: Pose) -> list[Segment]:
+        return [Segment(SegmentKind.TRANSIT, LineString([(a.x, a.y), (b.x, b.y)]), 0.0, 0.0, False)]
+
+    out = bypass_small_obstacles(plan, [obstacle], machine, box(0, 0, 110, 3), link)
+    assert [s.kind for s in out.segments] == [SegmentKind.WORK, SegmentKind.TRANSIT]
+    assert out.segments[-1].geometry.coords[-1] == pytest.approx((100.0, 1.5))
+    assert out.segments[0].geometry.coords[-1] == pytest.approx(out.segments[1].geometry.coords[0])
+    work = out.segments[0]
+    assert work.geometry.buffer(1.5, cap_style="flat").intersection(obstacle).area == 0.0

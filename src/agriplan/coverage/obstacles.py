@@ -230,7 +230,8 @@ _CUT_STEP_M = 0.1
 def _cut_around(seg: Segment, obstacles: list[Polygon], half: float, link: Link) -> list[Segment]:
     """``seg`` without the stretches where its implement (flat ends, so clear by half a width
     times sqrt 2, plus a sampling step) would touch ``obstacles``, its pieces joined by
-    ``link``."""
+    ``link``, from its start and on to its end (so that the path on either side still
+    joins)."""
     keep_out = shapely.union_all([o.buffer(half * math.sqrt(2.0) + _CUT_STEP_M) for o in obstacles])
     line = seg.geometry
     n = max(2, math.ceil(line.length / _CUT_STEP_M) + 1)
@@ -247,9 +248,13 @@ def _cut_around(seg: Segment, obstacles: list[Polygon], half: float, link: Link)
             xy = np.asarray(piece.coords)
             h0 = math.atan2(*(xy[1] - xy[0])[::-1])
             h1 = math.atan2(*(xy[-1] - xy[-2])[::-1])
-            if pieces:
-                pieces.extend(link(pieces[-1].end, Pose(xy[0, 0], xy[0, 1], h0)))
+            last = pieces[-1].end if pieces else seg.start
+            if pieces or math.hypot(last.x - xy[0, 0], last.y - xy[0, 1]) > 1e-9:
+                pieces.extend(link(last, Pose(xy[0, 0], xy[0, 1], h0)))
             pieces.append(replace(seg, geometry=piece, start_heading=h0, end_heading=h1))
+        last = pieces[-1].end if pieces else seg.start
+        if not pieces or math.hypot(last.x - seg.end.x, last.y - seg.end.y) > 1e-9:
+            pieces.extend(link(last, seg.end))
     except UnreachableError:
         return [seg]  # no way round inside the field: left as it is for the safety check
     return pieces
