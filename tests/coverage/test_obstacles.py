@@ -94,6 +94,20 @@ def _plan_of(cell, segments) -> CellPlan:
     )
 
 
+def _one_pass(length_m: float, room_m: float = 0.0) -> tuple[Machine, Segment, CellPlan]:
+    """A 3 m machine and the plan of one pass along y = 1.5 from x = 0 to ``length_m``, in a
+    strip 3 m wide reaching ``room_m`` beyond the pass's end."""
+    machine = Machine(width_m=3.0, turn_radius_m=5.0)
+    line = LineString([(0, 1.5), (length_m, 1.5)])
+    seg = Segment(SegmentKind.WORK, line, 0.0, 0.0, True, track=0)
+    return machine, seg, _plan_of(box(0, 0, length_m + room_m, 3), (seg,))
+
+
+def _straight_link(a: Pose, b: Pose) -> list[Segment]:
+    """A stand-in transit: straight from a to b, tool off."""
+    return [Segment(SegmentKind.TRANSIT, LineString([(a.x, a.y), (b.x, b.y)]), 0.0, 0.0, False)]
+
+
 def test_bypass_rewrites_only_the_passes_that_hit_the_obstacle():
     machine = Machine(width_m=3.0, turn_radius_m=5.0)
     lines = [LineString([(0, y), (200, y)]) for y in (1.5, 4.5, 7.5, 10.5)]
@@ -119,19 +133,12 @@ def test_bypass_rewrites_only_the_passes_that_hit_the_obstacle():
 def test_a_pass_with_no_room_for_a_detour_is_cut_round_the_obstacle_and_joined():
     # the region ends 3 m beside the pass: no side-step fits, so the pass is cut where its
     # implement would touch the obstacle and the pieces are joined by the transit given
-    machine = Machine(width_m=3.0, turn_radius_m=5.0)
-    line = LineString([(0, 1.5), (200, 1.5)])
-    seg = Segment(SegmentKind.WORK, line, 0.0, 0.0, True, track=0)
-    plan = _plan_of(box(0, 0, 200, 3), (seg,))
+    machine, seg, plan = _one_pass(200.0)
     obstacle = Point(100, 1.5).buffer(0.5)
-    region = box(0, 0, 200, 3)
+    region = plan.cell
     assert bypass_small_obstacles(plan, [obstacle], machine, region).segments == (seg,)
 
-    def link(a: Pose, b: Pose) -> list[Segment]:
-        # a stand-in transit: straight from a to b, tool off
-        return [Segment(SegmentKind.TRANSIT, LineString([(a.x, a.y), (b.x, b.y)]), 0.0, 0.0, False)]
-
-    out = bypass_small_obstacles(plan, [obstacle], machine, region, link)
+    out = bypass_small_obstacles(plan, [obstacle], machine, region, _straight_link)
     kinds = [s.kind for s in out.segments]
     assert kinds == [SegmentKind.WORK, SegmentKind.TRANSIT, SegmentKind.WORK]
     for a, b in zip(out.segments[:-1], out.segments[1:], strict=True):
@@ -148,16 +155,9 @@ def test_a_pass_with_no_room_for_a_detour_is_cut_round_the_obstacle_and_joined()
 def test_a_pass_that_ends_beside_the_obstacle_still_reaches_its_end():
     # the obstacle sits at the pass's end: the pass is cut short, and the transit given
     # drives on to where the pass ended, so the path after it still joins
-    machine = Machine(width_m=3.0, turn_radius_m=5.0)
-    line = LineString([(0, 1.5), (100, 1.5)])
-    seg = Segment(SegmentKind.WORK, line, 0.0, 0.0, True, track=0)
-    plan = _plan_of(box(0, 0, 110, 3), (seg,))
+    machine, _, plan = _one_pass(100.0, room_m=10.0)
     obstacle = Point(101, 1.5).buffer(0.5)
-
-    def link(a: Pose, b: Pose) -> list[Segment]:
-        return [Segment(SegmentKind.TRANSIT, LineString([(a.x, a.y), (b.x, b.y)]), 0.0, 0.0, False)]
-
-    out = bypass_small_obstacles(plan, [obstacle], machine, box(0, 0, 110, 3), link)
+    out = bypass_small_obstacles(plan, [obstacle], machine, plan.cell, _straight_link)
     assert [s.kind for s in out.segments] == [SegmentKind.WORK, SegmentKind.TRANSIT]
     assert out.segments[-1].geometry.coords[-1] == pytest.approx((100.0, 1.5))
     assert out.segments[0].geometry.coords[-1] == pytest.approx(out.segments[1].geometry.coords[0])
