@@ -229,9 +229,13 @@ def drive_tracks(
     for idx, (line, role) in enumerate(items):
         if role is TrackRole.HEADLAND and pose is not None:
             line = ring_from(line, np.array([pose.x, pose.y]), ring_lead_m)
-        xy = np.asarray(line.coords)
-        h0, h1 = _headings(xy)
-        goal = Pose(float(xy[0, 0]), float(xy[0, 1]), h0)
+        fill = (
+            square_corners(line, w, r, region)
+            if square and machine.can_reverse and role is TrackRole.HEADLAND
+            else None
+        )
+        works = [_work(piece, idx) for piece in (fill.works if fill else [line])]
+        goal = works[0].start
         if pose is not None:
             adjacent = role is TrackRole.WORKING and idx > 0 and items[idx - 1][1] is role
             curve, ok = (
@@ -244,23 +248,12 @@ def drive_tracks(
                 segs = transit_segments(tg, pose, goal, machine, step)
             segments.extend(segs)
         out_tracks.append(Track(line, idx, role, 0))
-        fill = (
-            square_corners(line, w, r, region)
-            if square and machine.can_reverse and role is TrackRole.HEADLAND
-            else None
-        )
-        if fill is None:
-            segments.append(_work(line, idx))
-        else:
-            for k, piece in enumerate(fill.works):
-                if k:
-                    turn = fill.turns[k - 1]
-                    start = _work(piece, idx).start
-                    segments.extend(sample_curve(turn, start, SegmentKind.TURN, turn.label, step))
-                segments.append(_work(piece, idx))
-            xy = np.asarray(fill.works[-1].coords)
-            h1 = _headings(xy)[1]
-        pose = Pose(float(xy[-1, 0]), float(xy[-1, 1]), h1)
+        for k, work in enumerate(works):
+            if k and fill is not None:
+                turn = fill.turns[k - 1]
+                segments.extend(sample_curve(turn, work.start, SegmentKind.TURN, turn.label, step))
+            segments.append(work)
+        pose = works[-1].end
     return segments, out_tracks
 
 

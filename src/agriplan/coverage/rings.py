@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 import shapely
 from shapely.geometry import LineString, Polygon
+from shapely.geometry.base import BaseGeometry
 from shapely.geometry.polygon import orient
 
 from agriplan.coverage.cells import polygons_of
@@ -113,11 +114,7 @@ def inner_area(region: Polygon, rings: list[LineString], machine: Machine) -> li
     region = _gridless(region)
     if not rings:
         return [region]
-    strips = shapely.buffer(
-        np.array(rings, dtype=object), 0.5 * w, cap_style="flat", join_style="round"
-    )
-    swept = shapely.union_all(strips, grid_size=_GRID_M)
-    inner = shapely.difference(region, swept, grid_size=_GRID_M)
+    inner = shapely.difference(region, _strips(rings, w), grid_size=_GRID_M)
     parts = polygons_of(inner, min_area_m2=(2.0 * r + w) * w)
     return sorted(parts, key=lambda p: -p.area)
 
@@ -176,14 +173,17 @@ def _swept_bands(rings: list[LineString], region: Polygon, width_m: float) -> li
     (the band along the border, then those round the obstacles): the rings' headlands, the
     first their cell, beside the cells inside them. Holes smaller than a width squared (the
     slivers between neighbouring passes) are filled."""
-    strips = shapely.buffer(
-        np.array(rings, dtype=object), 0.5 * width_m, cap_style="flat", join_style="round"
-    )
-    band = shapely.intersection(
-        shapely.union_all(strips, grid_size=_GRID_M), _gridless(region), grid_size=_GRID_M
-    )
+    band = shapely.intersection(_strips(rings, width_m), _gridless(region), grid_size=_GRID_M)
     bands = [
         Polygon(p.exterior, [h for h in p.interiors if Polygon(h).area >= width_m * width_m])
         for p in polygons_of(band, min_area_m2=0.0)
     ]
     return sorted(bands, key=lambda p: -p.area)
+
+
+def _strips(rings: list[LineString], width_m: float) -> BaseGeometry:
+    """The union of the rings' implement strips (flat ends, round joins)."""
+    strips = shapely.buffer(
+        np.array(rings, dtype=object), 0.5 * width_m, cap_style="flat", join_style="round"
+    )
+    return shapely.union_all(strips, grid_size=_GRID_M)
