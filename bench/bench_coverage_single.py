@@ -8,7 +8,10 @@ planning time beside the same figures for a plain boustrophedon order along the 
 A parcel the planner refuses (``InfeasiblePlanError``: somewhere no manoeuvre fits inside the
 boundary) is counted apart and left out of the medians; the baseline may sweep outside
 (``allow_outside``), and its area outside is one of the figures. Beside them, the coverage
-bound of :mod:`agriplan.coverage.bounds` (the most any plan can work with that machine).
+bound of :mod:`agriplan.coverage.bounds` (the most any plan can work with that machine) and,
+for a forward-only machine, the share the plan's own headland passes and W-area can work (at
+a convex corner each pass turns on its own arc of radius R, and the arcs of nested passes
+leave a crescent between them that neither pass works).
 
 ``--end-overlap S`` plans both with that share of an oblique track end over the headland;
 ``--mop-up`` adds mop-up passes to agriplan's plan (``mop_up=True``).
@@ -54,6 +57,16 @@ def longest_edge(f) -> int:
     return int(np.argmax(d))
 
 
+def layout_share(plan) -> float:
+    """Share of the field that the plan's own headland passes and W-area can work: what the
+    turns of radius R leave between nested headland passes at the corners is outside it."""
+    import shapely
+
+    parts = [h for cp in plan.cell_plans for h in (*cp.headlands, cp.working_area) if h is not None]
+    field = plan.field.workable
+    return float(shapely.union_all(parts).intersection(field).area / field.area)
+
+
 def run(
     fields, machine, repeats: int, end_overlap: float = 1.0, mop_up: bool | None = None
 ) -> dict[str, list[float]]:
@@ -68,6 +81,7 @@ def run(
             "cov",
             "cov_b",
             "bound",
+            "layout",
             "ovl",
             "ovl_b",
             "nw",
@@ -107,6 +121,7 @@ def run(
         rows["cov"].append(m.coverage_ratio)
         rows["cov_b"].append(b.coverage_ratio)
         rows["bound"].append(coverage_bound(f, machine).ratio)
+        rows["layout"].append(layout_share(plan))
         rows["ovl"].append(m.overlap_area_m2 / area)
         rows["ovl_b"].append(b.overlap_area_m2 / area)
         rows["nw"].append(m.nonworking_length_m)
@@ -195,6 +210,15 @@ def main() -> int:
             f"a forward-only machine cannot reach): median {100 * np.median(bound):.2f} %, "
             f">= 99.5 % on {(bound >= 0.995).sum()}/{len(bound)}; coverage / bound median "
             f"{np.median(np.array(rows['cov']) / bound):.4f}"
+        )
+        layout = np.array(rows["layout"])
+        if machine.can_reverse:
+            continue  # squared corners work beyond the passes' rounded strips
+        print(
+            f"  layout (what the plan's own headland passes and W-area can work, less the corners "
+            f"that nested turns of radius R leave between passes): median "
+            f"{100 * np.median(layout):.2f} %; coverage / layout median "
+            f"{np.median(np.array(rows['cov']) / layout):.4f}"
         )
     return 0
 
