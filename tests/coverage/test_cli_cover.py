@@ -142,6 +142,37 @@ def test_cover_angle_on_a_lon_lat_field_is_a_direction_on_the_ground(field_file,
     assert json.loads(res.stdout)["angle_deg"] == pytest.approx(30.0, abs=1e-6)
 
 
+@pytest.mark.parametrize("flag", ["--ab", "--entry", "--exit"])
+def test_cover_points_in_another_crs_than_the_file_are_one_line_errors(
+    field_file, tmp_path, flag
+) -> None:
+    """UTM metres typed for a lon/lat file are no position in it: one line naming its CRS."""
+    import geopandas as gpd
+
+    wgs84 = tmp_path / "field_wgs84.geojson"
+    gpd.read_file(field_file).to_crs(4326).to_file(wgs84)
+    value = "500010,6000010,500100,6000100" if flag == "--ab" else "500010,6000010"
+    res = runner.invoke(
+        app, ["cover", str(wgs84), "--width", "3", "--turn-radius", "5", flag, value]
+    )
+    assert res.exit_code == 1
+    assert "EPSG:4326" in res.output and "longitude,latitude" in res.output
+    assert "Traceback" not in res.output and len(res.output.strip().splitlines()) == 1
+    # the same position in lon/lat plans
+    lon, lat = gpd.GeoSeries.from_xy([500010], [6000010], crs=32632).to_crs(4326).iloc[0].coords[0]
+    if flag == "--ab":
+        lon2, lat2 = gpd.GeoSeries.from_xy([500100], [6000100], crs=32632).to_crs(4326)[0].coords[0]
+        value = f"{lon!r},{lat!r},{lon2!r},{lat2!r}"
+    else:
+        value = f"{lon!r},{lat!r}"
+    res = runner.invoke(
+        app, ["cover", str(wgs84), "--width", "3", "--turn-radius", "5", flag, value, "--json"]
+    )
+    assert res.exit_code == 0, res.output
+    if flag == "--ab":
+        assert json.loads(res.stdout)["angle_deg"] == pytest.approx(45.0, abs=0.05)
+
+
 def test_cover_reverse_works_corners_square_unless_told_to_round_them(field_file) -> None:
     def metrics(*extra: str) -> dict:
         args = ["cover", str(field_file), "--width", "3", "--turn-radius", "5", "--json"]

@@ -49,6 +49,8 @@ __all__ = [
     "parse_xy",
     "positive",
     "report_warnings",
+    "source_point",
+    "source_xy",
 ]
 
 # Tables piped to a file or a CI log are not cut to 80 columns.
@@ -88,6 +90,38 @@ def parse_xy(text: str, what: str = "point") -> tuple[float, float]:
     """Parse ``"X,Y"`` into two floats."""
     x, y = parse_floats(text, 2, what)
     return x, y
+
+
+def source_point(field: Field, text: str, what: str) -> tuple[float, float]:
+    """Parse ``"X,Y"`` given in the field file's CRS into the planning CRS (:func:`source_xy`)."""
+    x, y = parse_xy(text, what)
+    return source_xy(field, x, y, what)
+
+
+def source_xy(field: Field, x: float, y: float, what: str) -> tuple[float, float]:
+    """A point given in the field file's CRS, in the planning CRS.
+
+    Raises
+    ------
+    InvalidInputError
+        The numbers are no position in the field file's CRS (UTM metres given for a lon/lat
+        file, say); the message names that CRS.
+    """
+    from shapely.geometry import Point
+
+    crs = field.source_crs
+    geographic = crs is not None and crs.is_geographic
+    p = field.from_source(Point(x, y))
+    if (geographic and not (abs(x) <= 180 and abs(y) <= 90)) or not (
+        math.isfinite(p.x) and math.isfinite(p.y)
+    ):
+        name = crs.to_string() if crs is not None else "the planning CRS"
+        unit = "longitude,latitude in degrees" if geographic else "X,Y in its units"
+        raise InvalidInputError(
+            f"{what} {x:.10g},{y:.10g} is no position in the field file's CRS {name}: "
+            f"give it as {unit}"
+        )
+    return float(p.x), float(p.y)
 
 
 def positive(value: float, flag: str, unit: str) -> float:

@@ -164,11 +164,6 @@ def cover(
     field = _common.load_field(field_file, index=index, id=id_, where=where)
     machine = _common.machine_from_options(width, turn_radius, machine_file, can_reverse=reverse)
 
-    def to_plan(text: str, what: str) -> tuple[float, float]:
-        x, y = _common.parse_xy(text, what)
-        p = field.from_source(Point(x, y))
-        return (p.x, p.y)
-
     fixed = [
         name for name, v in (("--angle", angle), ("--edge", edge), ("--ab", ab)) if v is not None
     ]
@@ -189,8 +184,9 @@ def cover(
     ab_line = None
     if ab is not None:
         x1, y1, x2, y2 = _common.parse_floats(ab, 4, "--ab")
-        pa, pb = field.from_source(Point(x1, y1)), field.from_source(Point(x2, y2))
-        ab_line = ABLine.from_points((pa.x, pa.y), (pb.x, pb.y))
+        pa = _common.source_xy(field, x1, y1, "--ab point A")
+        pb = _common.source_xy(field, x2, y2, "--ab point B")
+        ab_line = ABLine.from_points(pa, pb)
     options = CoverageOptions(
         headland_passes=headland_passes,
         work=WorkKind(work.value),
@@ -198,8 +194,8 @@ def cover(
         angle_rad=angle_rad,
         edge=edge,
         ab_line=ab_line,
-        entry=to_plan(entry, "--entry") if entry else None,
-        exit=to_plan(exit_, "--exit") if exit_ else None,
+        entry=_common.source_point(field, entry, "--entry") if entry else None,
+        exit=_common.source_point(field, exit_, "--exit") if exit_ else None,
         allow_outside=allow_outside,
         square_corners=not round_corners,
         **_common.planning_options(reproducible, end_overlap, mop_up),

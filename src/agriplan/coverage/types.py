@@ -165,6 +165,10 @@ class ABLine:
 
     @classmethod
     def from_points(cls, a: tuple[float, float], b: tuple[float, float]) -> ABLine:
+        if not all(math.isfinite(float(v)) for v in (*a, *b)):
+            raise InvalidInputError(
+                f"the AB line's points {a} and {b} must be finite coordinates in the planning CRS"
+            )
         dx, dy = b[0] - a[0], b[1] - a[1]
         if math.hypot(dx, dy) < 1e-9:
             raise InvalidInputError(
