@@ -57,6 +57,20 @@ def test_geojson_kinds_and_crs(plan, tmp_path) -> None:
     assert list(left["index"]) == list(range(len(left)))
 
 
+def test_geojson_properties_keep_their_json_types(plan, tmp_path) -> None:
+    """Booleans stay JSON booleans and counters integers (a GIS rule like "tool_on" = true)."""
+    import json
+
+    data = json.loads(plan_to_geojson(plan, tmp_path / "plan.geojson").read_text())
+    segments = [f["properties"] for f in data["features"] if f["properties"]["kind"] == "segment"]
+    assert [p["order"] for p in segments] == list(range(len(plan.segments)))
+    assert all(type(p["order"]) is int for p in segments)
+    assert [p["tool_on"] for p in segments] == [s.tool_on for s in plan.segments]
+    assert all(type(p["tool_on"]) is bool and type(p["reverse"]) is bool for p in segments)
+    tracks = [f["properties"] for f in data["features"] if f["properties"]["kind"] == "track"]
+    assert all(type(p["index"]) is int and type(p["track"]) is int for p in tracks)
+
+
 def test_waypoints_spacing_and_columns(plan, tmp_path) -> None:
     pts = waypoints(plan, 2.0)
     steps = np.hypot(*np.diff(pts[:, :2], axis=0).T)

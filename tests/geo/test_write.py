@@ -145,6 +145,27 @@ def test_overwrite_replaces_the_file(tmp_path: Path, examples: Path, ee_field) -
     assert len(read_fields(path)) == 1
 
 
+@pytest.mark.parametrize("suffix", ["geojson", "gpkg", "zip", "kml"])
+def test_a_failed_write_leaves_the_old_file(
+    tmp_path: Path, examples: Path, ee_field, monkeypatch, suffix: str
+) -> None:
+    import pyogrio
+
+    path = tmp_path / f"f.{suffix}"
+    write_field(ee_field, path)
+    before = path.read_bytes()
+
+    def dies_midway(frame, target, **kwargs):
+        Path(target).write_bytes(b"half a file")
+        raise OSError("disk full")
+
+    monkeypatch.setattr(pyogrio, "write_dataframe", dies_midway)
+    with pytest.raises(FieldFileError, match="disk full"):
+        write_fields(read_fields(examples / "fields" / "dk_parcels.geojson"), path)
+    assert path.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == [path.name]
+
+
 @settings(
     max_examples=15, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
 )

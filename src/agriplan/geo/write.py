@@ -13,6 +13,7 @@ Writable suffixes: ``.geojson``/``.json``, ``.gpkg``, ``.shp``, ``.zip``/``.shp.
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import tempfile
 import warnings
@@ -97,32 +98,53 @@ def _remove(path: Path, fmt: FieldFormat) -> None:
         path.unlink()
 
 
+def _column(values: list[Any]) -> Any:
+    """A column's values, typed: booleans and integers stay so where some are missing."""
+    import pandas as pd
+
+    present = [v for v in values if v is not None]
+    if present and all(isinstance(v, bool) for v in present):
+        return pd.array(values, dtype="boolean")
+    if present and all(isinstance(v, int) and not isinstance(v, bool) for v in present):
+        return pd.array(values, dtype="Int64")
+    return values
+
+
 def _write_gdal(items: list[Item], path: Path, fmt: FieldFormat, crs: CRS | None) -> None:
+    """Write through GDAL. Single-file formats are written beside ``path`` and moved over it
+    when complete, so a failed or interrupted write leaves the old file as it was."""
     import geopandas as gpd
     import pyogrio
 
     keys: list[str] = []
     for _, props in items:
         keys.extend(k for k in props if k not in keys)
-    data = {k: [_plain(p.get(k)) for _, p in items] for k in keys}
+    data = {k: _column([_plain(p.get(k)) for _, p in items]) for k in keys}
     frame = gpd.GeoDataFrame(data, geometry=[g for g, _ in items], crs=crs)
-    zipped = fmt is FieldFormat.SHAPEFILE and path.suffix.lower() != ".shp"
-    target = path
-    tmp: str | None = None
-    if zipped:
-        tmp = tempfile.mkdtemp(prefix="agriplan-shp-")
-        stem = path.name.split(".")[0] or "field"
-        target = Path(tmp) / f"{stem}.shp"
+    sidecars = fmt is FieldFormat.SHAPEFILE and path.suffix.lower() == ".shp"
+    zipped = fmt is FieldFormat.SHAPEFILE and not sidecars
     layer = path.name.split(".")[0] or "fields"
+    tmp: str | None = None
     try:
+        tmp = tempfile.mkdtemp(prefix=".agriplan-", dir=None if sidecars else path.parent)
+        target = path
+        if zipped:
+            target = Path(tmp) / f"{layer or 'field'}.shp"
+        elif not sidecars:
+            target = Path(tmp) / path.name
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
             warnings.filterwarnings("ignore", message="'crs' was not provided")
             pyogrio.write_dataframe(frame, target, driver=_GDAL_DRIVERS[fmt], layer=layer)
         if zipped:
-            with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as archive:
-                for member in sorted(Path(tmp).iterdir()):  # type: ignore[arg-type]
-                    archive.write(member, member.name)
+            written = Path(tmp) / path.name
+            with zipfile.ZipFile(written, "w", zipfile.ZIP_DEFLATED) as archive:
+                for member in sorted(Path(tmp).iterdir()):
+                    if member != written:
+                        archive.write(member, member.name)
+            os.replace(written, path)
+        elif not sidecars:
+            os.replace(target, path)
     except (pyogrio.errors.DataSourceError, pyogrio.errors.DataLayerError, OSError) as err:
         raise FieldFileError(
             f"cannot write {path} ({err}): check the folder exists and is writable"
@@ -140,11 +162,14 @@ def _write_items(items: list[Item], path: Path, crs: CRS | None) -> None:
     fmt = detect_format(path, for_writing=True)
     if not path.parent.exists():
         raise FieldFileError(f"cannot write {path}: folder {path.parent} does not exist")
-    _remove(path, fmt)
     items = [(shapely.force_2d(g), p) for g, p in items if g is not None]
     if fmt in _GDAL_DRIVERS:
+        if fmt is FieldFormat.SHAPEFILE and path.suffix.lower() == ".shp":
+            _remove(path, fmt)
         _write_gdal(items, path, fmt, crs)
-    elif fmt is FieldFormat.WKT:
+        return
+    _remove(path, fmt)
+    if fmt is FieldFormat.WKT:
         write_wkt(items, path, crs)
     elif fmt is FieldFormat.CSV:
         write_csv(items, path, crs)
