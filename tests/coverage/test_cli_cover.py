@@ -142,6 +142,30 @@ def test_cover_angle_on_a_lon_lat_field_is_a_direction_on_the_ground(field_file,
     assert json.loads(res.stdout)["angle_deg"] == pytest.approx(30.0, abs=1e-6)
 
 
+@pytest.mark.parametrize(
+    ("flag", "name", "expected"),
+    [
+        ("-o", "plan.txt", ".geojson"),
+        ("--csv", "plan.geojson", ".csv"),
+        ("--plot", "p.gif", ".png"),
+    ],
+)
+def test_cover_checks_output_names_before_planning(
+    field_file, tmp_path, monkeypatch, flag, name, expected
+) -> None:
+    from agriplan import coverage
+
+    def no_planning(*args, **kwargs):
+        raise AssertionError("planned before the output names were checked")
+
+    monkeypatch.setattr(coverage, "plan_coverage", no_planning)
+    args = ["cover", str(field_file), "--width", "3", "--turn-radius", "5", flag]
+    res = runner.invoke(app, [*args, str(tmp_path / name)])
+    assert res.exit_code == 1
+    assert expected in res.output
+    assert len(res.output.strip().splitlines()) == 1 and not (tmp_path / name).exists()
+
+
 @pytest.mark.parametrize("flag", ["--ab", "--entry", "--exit"])
 def test_cover_points_in_another_crs_than_the_file_are_one_line_errors(
     field_file, tmp_path, flag

@@ -71,6 +71,20 @@ def test_geojson_properties_keep_their_json_types(plan, tmp_path) -> None:
     assert all(type(p["index"]) is int and type(p["track"]) is int for p in tracks)
 
 
+def test_waypoint_csv_is_written_whole_or_not_at_all(plan, tmp_path, monkeypatch) -> None:
+    from agriplan.coverage import export
+
+    with pytest.raises(InvalidInputError, match=r"must end in .csv"):
+        plan_to_csv(plan, tmp_path / "wp.geojson")
+    path = plan_to_csv(plan, tmp_path / "wp.csv", spacing_m=5.0)
+    before = path.read_bytes()
+    monkeypatch.setattr(export, "_KMH_PER_MPS", None)  # fails on the first row, after the header
+    with pytest.raises(TypeError):
+        plan_to_csv(plan, path)
+    assert path.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["wp.csv"]
+
+
 def test_waypoints_spacing_and_columns(plan, tmp_path) -> None:
     pts = waypoints(plan, 2.0)
     steps = np.hypot(*np.diff(pts[:, :2], axis=0).T)

@@ -44,6 +44,7 @@ __all__ = [
     "load_fields",
     "machine_from_options",
     "output_dir",
+    "output_file",
     "parse_floats",
     "parse_where",
     "parse_xy",
@@ -122,6 +123,21 @@ def source_xy(field: Field, x: float, y: float, what: str) -> tuple[float, float
             f"give it as {unit}"
         )
     return float(p.x), float(p.y)
+
+
+def output_file(path: Path | None, suffixes: tuple[str, ...], flag: str) -> Path | None:
+    """Check an output file's suffix before any work is done (None passes).
+
+    Raises
+    ------
+    InvalidInputError
+        The suffix is not one of ``suffixes``.
+    """
+    if path is not None and path.suffix.lower() not in suffixes:
+        raise InvalidInputError(
+            f"{flag} {path} must end in {' or '.join(suffixes)}: change the file name"
+        )
+    return path
 
 
 def positive(value: float, flag: str, unit: str) -> float:

@@ -105,7 +105,10 @@ def cover(
         typer.Option(
             "--csv",
             metavar="PATH.csv",
-            help="Write waypoints x,y,heading_deg,speed (km/h),tool_on every 1 m.",
+            help=(
+                "Write waypoints x,y (field file's CRS), heading_deg (counter-clockwise from "
+                "east), speed (km/h, negative reversing), tool_on (1/0), every 1 m."
+            ),
         ),
     ] = None,
     plot: Annotated[
@@ -161,6 +164,12 @@ def cover(
     from agriplan.coverage.types import ABLine, Objective, WorkKind
     from agriplan.errors import InvalidInputError
 
+    _common.output_file(output, (".geojson", ".json"), "-o")
+    _common.output_file(csv_path, (".csv",), "--csv")
+    if plot is not None:
+        from agriplan.viz._files import figure_path
+
+        figure_path(plot)
     field = _common.load_field(field_file, index=index, id=id_, where=where)
     machine = _common.machine_from_options(width, turn_radius, machine_file, can_reverse=reverse)
 
@@ -246,9 +255,16 @@ def cover(
             f"track, or cut off by a neck narrower than the {machine.width_m:g} m implement "
             "(plan such a part as its own field)"
         )
-    for path in (output, csv_path, plot):
-        if path is not None:
-            con.print(f"  wrote {path}")
+    crs = field.source_crs.to_string() if field.source_crs is not None else "local metres"
+    if output is not None:
+        con.print(f"  wrote {output} ({crs})")
+    if csv_path is not None:
+        con.print(
+            f"  wrote {csv_path} (x, y in {crs}; heading_deg counter-clockwise from east; "
+            "speed km/h)"
+        )
+    if plot is not None:
+        con.print(f"  wrote {plot}")
 
 
 def register(app: typer.Typer) -> None:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import math
+import os
 from pathlib import Path
 from typing import Any
 
@@ -163,9 +164,11 @@ def plan_to_csv(
     ``x, y`` are in ``crs`` (default the field's source CRS; lon/lat in degrees for WGS84),
     ``heading_deg`` the machine's heading in degrees counter-clockwise from east (planning
     CRS), ``speed`` in km/h (negative when reversing), ``tool_on`` 1 or 0. Points are
-    ``spacing_m`` metres apart along every segment.
+    ``spacing_m`` metres apart along every segment. The file is written whole or not at all.
     """
     path = Path(path)
+    if path.suffix.lower() != ".csv":
+        raise InvalidInputError(f"waypoint file {path} must end in .csv: change the file name")
     if not path.parent.exists():
         raise InvalidInputError(f"cannot write {path}: folder {path.parent} does not exist")
     pts = waypoints(plan, spacing_m)
@@ -178,17 +181,23 @@ def plan_to_csv(
     coords = shapely.get_coordinates(xy) if len(pts) else np.empty((0, 2))
     geographic = target is not None and CRS.from_user_input(target).is_geographic
     digits = 8 if geographic else 3
-    with path.open("w", newline="", encoding="utf-8") as fh:
-        w = csv.writer(fh)
-        w.writerow(["x", "y", "heading_deg", "speed", "tool_on"])
-        for (x, y), row in zip(coords, pts, strict=True):
-            w.writerow(
-                [
-                    f"{x:.{digits}f}",
-                    f"{y:.{digits}f}",
-                    f"{math.degrees(row[2]) % 360.0:.2f}",
-                    f"{row[3] * _KMH_PER_MPS:.2f}",
-                    int(row[4]),
-                ]
-            )
+    partial = path.with_name(f".{path.name}.partial")
+    try:
+        with partial.open("w", newline="", encoding="utf-8") as fh:
+            w = csv.writer(fh)
+            w.writerow(["x", "y", "heading_deg", "speed", "tool_on"])
+            for (x, y), row in zip(coords, pts, strict=True):
+                w.writerow(
+                    [
+                        f"{x:.{digits}f}",
+                        f"{y:.{digits}f}",
+                        f"{math.degrees(row[2]) % 360.0:.2f}",
+                        f"{row[3] * _KMH_PER_MPS:.2f}",
+                        int(row[4]),
+                    ]
+                )
+        os.replace(partial, path)  # complete or not at all
+    except BaseException:
+        partial.unlink(missing_ok=True)
+        raise
     return path
