@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 import shapely
-from pyproj import Geod
+from pyproj import CRS, Geod
 from shapely.geometry import box, mapping
 
 from agriplan.errors import CRSError, FieldFileError, InvalidFieldError
@@ -289,6 +289,9 @@ def test_self_intersecting_file_and_repair(tmp_path: Path) -> None:
         field = read_field(path, repair=True)
     assert field.boundary.is_valid and field.area_m2 == pytest.approx(2500)
     assert "Self-intersection" in field.properties["repair"]
+    # make_valid splits the bow tie into two triangles of 2500 m² and keeps one
+    assert "2500 m² dropped" in field.properties["repair"]
+    assert "encloses 2500 m²" in field.properties["repair"]
 
 
 def test_zero_area_and_two_point_files(tmp_path: Path) -> None:
@@ -398,3 +401,13 @@ def test_local_metres_with_crs_local(tmp_path: Path) -> None:
     field = read_field(path, crs="local")
     assert field.crs is None and field.source_crs is None
     assert (field.area_m2, len(field.obstacles), field.workable.area) == (100.0, 1, 36.0)
+
+
+@pytest.mark.parametrize(
+    ("crs", "unit"),
+    [(None, "m²"), (25832, "m²"), (4326, "square degrees"), (2263, "square US survey foot")],
+)
+def test_repair_notes_name_the_area_unit_of_the_file(crs, unit) -> None:
+    from agriplan.geo.validate import area_unit
+
+    assert area_unit(CRS.from_user_input(crs) if crs is not None else None) == unit

@@ -29,6 +29,7 @@ from agriplan.geo.field import Field
 from agriplan.geo.formats import FieldFormat, Layer, Record, detect_format
 from agriplan.geo.validate import (
     GeometryRepairWarning,
+    area_unit,
     field_from_polygon,
     polygon_parts,
     prepare_polygon,
@@ -288,11 +289,13 @@ def _layer_fields(
         check_coordinates(bounds, source_crs, path.name)
 
     prepared: list[tuple[Polygon, dict[str, Any], str]] = []
+    unit = area_unit(source_crs)
     for polygon, props, name in parcels:
         polygon, note = prepare_polygon(
             polygon,
             f"boundary of field {name!r} (feature {props['feature_index']} of {path.name})",
             repair=repair,
+            unit=unit,
         )
         if note:
             props["repair"] = note
@@ -302,7 +305,9 @@ def _layer_fields(
     assigned: list[list[Polygon]] = [[] for _ in prepared]
     shells = [Polygon(p.exterior) for p, _, _ in prepared]
     for obstacle, label in obstacles:
-        obstacle, note = prepare_polygon(obstacle, f"{label} of {path.name}", repair=repair)
+        obstacle, note = prepare_polygon(
+            obstacle, f"{label} of {path.name}", repair=repair, unit=unit
+        )
         if note:
             warnings.warn(note, GeometryRepairWarning, stacklevel=3)
         overlaps = [shell.intersection(obstacle).area for shell in shells]

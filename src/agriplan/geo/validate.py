@@ -102,8 +102,22 @@ def check_polygon(polygon: Polygon, what: str = "field boundary") -> None:
     )
 
 
-def repair_polygon(polygon: BaseGeometry, what: str = "field boundary") -> tuple[Polygon, str]:
+def area_unit(crs: CRS | None) -> str:
+    """The unit of an area in ``crs``'s coordinates: m² for metres (and local metres)."""
+    if crs is None:
+        return "m²"
+    if crs.is_geographic:
+        return "square degrees"
+    unit = crs.axis_info[0].unit_name if crs.axis_info else "metre"
+    return "m²" if unit in ("metre", "meter") else f"square {unit}"
+
+
+def repair_polygon(
+    polygon: BaseGeometry, what: str = "field boundary", unit: str = "square source units"
+) -> tuple[Polygon, str]:
     """Make an invalid polygon valid with ``shapely.make_valid``; keep its largest part.
+
+    Areas in the note are in ``unit`` (the polygon's coordinates; :func:`area_unit`).
 
     Returns
     -------
@@ -128,9 +142,9 @@ def repair_polygon(polygon: BaseGeometry, what: str = "field boundary") -> tuple
         note += (
             f"; it fell into {len(parts)} parts and the largest was kept "
             f"({kept.area / total:.1%} of the area; {len(parts) - 1} smaller part(s) of "
-            f"{total - kept.area:.6g} square source units dropped)"
+            f"{total - kept.area:.6g} {unit} dropped)"
         )
-    note += f"; the kept boundary encloses {kept.area:.6g} square source units"
+    note += f"; the kept boundary encloses {kept.area:.6g} {unit}"
     return kept, note
 
 
@@ -227,7 +241,8 @@ def field_from_polygon(
         )
     boundary = parts[0]
     what = f"boundary of field {name!r}"
-    boundary, note = prepare_polygon(boundary, what, repair=repair)
+    unit = area_unit(source_crs)
+    boundary, note = prepare_polygon(boundary, what, repair=repair, unit=unit)
     if note:
         notes.append(note)
     if source_crs is not None:
@@ -248,7 +263,7 @@ def field_from_polygon(
                 "not a polygon: give obstacles as polygons (buffer points and lines first)"
             )
         for part in o_parts:
-            part, note = prepare_polygon(part, o_what, repair=repair)
+            part, note = prepare_polygon(part, o_what, repair=repair, unit=unit)
             if note:
                 notes.append(note)
             part = _check_obstacle_inside(part, shell, o_what)
@@ -289,12 +304,15 @@ def _check_extent_deg(boundary: Polygon, name: str) -> None:
         )
 
 
-def prepare_polygon(polygon: Polygon, what: str, *, repair: bool) -> tuple[Polygon, str]:
-    """Check a polygon; with ``repair`` fix an invalid one first. Returns (polygon, note)."""
+def prepare_polygon(
+    polygon: Polygon, what: str, *, repair: bool, unit: str = "square source units"
+) -> tuple[Polygon, str]:
+    """Check a polygon; with ``repair`` fix an invalid one first (areas of the note in
+    ``unit``). Returns (polygon, note)."""
     note = ""
     if repair and isinstance(polygon, Polygon) and not polygon.is_valid:
         _check_basic(polygon, what)
-        polygon, note = repair_polygon(polygon, what)
+        polygon, note = repair_polygon(polygon, what, unit)
     check_polygon(polygon, what)
     return polygon, note
 
