@@ -71,6 +71,29 @@ def test_info_lists_a_many_parcel_file(app, fields_dir: Path) -> None:
     assert [r["properties"]["src_index"] for r in rows] == [0, 2, 4, 17, 35, 48]
 
 
+def test_info_lists_register_ids_and_crops(app, tmp_path: Path) -> None:
+    """A Danish-style register: its field numbers (Marknr, floats read back whole) and crops
+    (Afgroede) are the table's columns, and --id picks by field number."""
+    import geopandas as gpd
+    from shapely.geometry import box
+
+    path = tmp_path / "Marker.gpkg"
+    gpd.GeoDataFrame(
+        {"Marknr": ["1-0", "7-0"], "Afgroede": ["Poppel", "Vårbyg"], "FS": [115102010.0, 2.0]},
+        geometry=[box(554_000, 6_258_000, 554_100, 6_258_100), box(554_200, 6_258_000,
+                                                                    554_300, 6_258_100)],
+        crs=25832,
+    ).to_file(path)  # fmt: skip
+    listing = runner.invoke(app, ["field", "info", str(path)])
+    assert listing.exit_code == 0, listing.output
+    header = next(line for line in listing.stdout.splitlines() if "ha" in line.split())
+    assert "Marknr" in header and "crop" in header
+    assert "Vårbyg" in listing.stdout and " 7-0 " in listing.stdout
+    one = runner.invoke(app, ["field", "info", str(path), "--id", "7-0", "--json"])
+    assert one.exit_code == 0, one.output
+    assert json.loads(one.stdout)["properties"]["Afgroede"] == "Vårbyg"
+
+
 def test_info_where_several_matches_lists_them(app, fields_dir: Path) -> None:
     result = runner.invoke(app, ["field", "info", str(fields_dir / "dk_parcels.geojson"),
                                  "--where", "crop=Poppel", "--json"])  # fmt: skip

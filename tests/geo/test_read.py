@@ -411,3 +411,39 @@ def test_repair_notes_name_the_area_unit_of_the_file(crs, unit) -> None:
     from agriplan.geo.validate import area_unit
 
     assert area_unit(CRS.from_user_input(crs) if crs is not None else None) == unit
+
+
+@pytest.fixture
+def register_file(tmp_path: Path) -> Path:
+    """Three parcels of a Danish-style register: field numbers repeat across farms."""
+    feats = [
+        _feature(box(554_000 + 200 * k, 6_258_000, 554_100 + 200 * k, 6_258_100), **props)
+        for k, props in enumerate(
+            [
+                {"Marknr": "1-0", "Journalnr": "A", "Afgroede": "Vårbyg"},
+                {"Marknr": "7-0", "Journalnr": "A", "Afgroede": "Vinterhvede"},
+                {"Marknr": "1-0", "Journalnr": "B", "Afgroede": "Vårbyg"},
+            ]
+        )
+    ]
+    return _geojson(tmp_path / "Marker.geojson", feats, crs="EPSG:25832")
+
+
+def test_register_field_numbers_select_but_do_not_name(register_file: Path) -> None:
+    fields = read_fields(register_file)
+    assert [f.name for f in fields] == ["Marker-0", "Marker-1", "Marker-2"]
+    assert read_field(register_file, id="7-0").properties["Journalnr"] == "A"
+    with pytest.raises(FieldSelectionError, match=r"2 fields of Marker.geojson match"):
+        read_field(register_file, id="1-0")  # two farms have a field 1-0
+    one = read_field(register_file, id="1-0", where={"journalnr": "b"})
+    assert one.name == "Marker-2"
+
+
+def test_where_keys_and_values_ignore_case(register_file: Path) -> None:
+    from agriplan.geo.read import select_fields
+
+    fields = read_fields(register_file)
+    picked = select_fields(fields, where={"afgroede": "VÅRBYG"})
+    assert [k for k, _ in picked] == [0, 2]
+    with pytest.raises(FieldSelectionError, match=r"no field of the file has a property 'crop'"):
+        select_fields(fields, where={"crop": "Vårbyg"})

@@ -111,19 +111,31 @@ def _print_one(s: FieldSummary) -> None:
     _common.console.print(table)
 
 
+def _cell(value: object) -> str:
+    """A property as a table cell: whole numbers read as float print without ``.0``."""
+    if value is None:
+        return ""
+    if isinstance(value, float) and value.is_integer():
+        return str(int(value))
+    return str(value)
+
+
 def _print_table(file: Path, summaries: list[tuple[int, FieldSummary]], total: int) -> None:
     from rich.table import Table
 
+    from agriplan.geo.read import CROP_KEYS, ID_KEYS, REGISTER_ID_KEYS, property_key
+
     rows = [s for _, s in summaries]
-    key = next((k for k in ("src_index", "id") if any(k in s.properties for s in rows)), None)
-    crop = any("crop" in s.properties for s in rows)
+    props = [s.properties for s in rows]
+    key = property_key(props, ("src_index", *ID_KEYS[:1], *REGISTER_ID_KEYS))
+    crop_key = property_key(props, CROP_KEYS)
     shown = f"{len(rows)} of {total}" if len(rows) != total else f"{total}"
     table = Table(
         title=f"{file.name}: {shown} fields (pick one with --index, --id or --where)",
         title_justify="left",
     )
     columns = ["index"] + ([key] if key else ["name"])
-    columns += ["ha", "perim. m", "vertices", "concave", "obst."] + (["crop"] if crop else [])
+    columns += ["ha", "perim. m", "vertices", "concave", "obst."] + (["crop"] if crop_key else [])
     for column in columns:
         left = column in ("name", "crop")
         table.add_column(
@@ -131,11 +143,11 @@ def _print_table(file: Path, summaries: list[tuple[int, FieldSummary]], total: i
             justify="left" if left else "right",
             no_wrap=True,
             overflow="ellipsis",
-            max_width=20 if left else None,
+            max_width=(40 if column == "name" else 20) if left else None,
             min_width=None if left else max(len(column), 6),
         )
     for k, s in summaries:
-        cells = [str(k), str(s.properties.get(key, "")) if key else s.name]
+        cells = [str(k), _cell(s.properties.get(key)) if key else s.name]
         cells += [
             f"{s.area_ha:.3f}",
             f"{s.perimeter_m:.0f}",
@@ -143,8 +155,8 @@ def _print_table(file: Path, summaries: list[tuple[int, FieldSummary]], total: i
             str(s.concave_vertices),
             str(s.obstacles),
         ]
-        if crop:
-            cells.append(str(s.properties.get("crop", "")))
+        if crop_key:
+            cells.append(_cell(s.properties.get(crop_key)))
         table.add_row(*cells)
     _common.console.print(table)
     zones = {s.crs_used for s in rows}

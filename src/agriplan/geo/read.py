@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -36,9 +36,12 @@ from agriplan.geo.validate import (
 )
 
 __all__ = [
+    "CROP_KEYS",
     "ID_KEYS",
     "LOCAL_CRS_NAMES",
+    "REGISTER_ID_KEYS",
     "FieldSelectionError",
+    "property_key",
     "read_field",
     "read_fields",
     "read_layers",
@@ -50,6 +53,12 @@ LOCAL_CRS_NAMES = frozenset({"local", "none"})
 
 ID_KEYS = ("id", "src_index", "fid", "name", "Name")
 """Properties ``id=`` matches: the first of these the file has (then the field name)."""
+REGISTER_ID_KEYS = ("Marknr", "FS_KENNUNG", "GEO_ID", "parcel_id", "field_id")
+"""Register identifiers ``id=`` matches in a file with none of :data:`ID_KEYS` (the Danish
+``Marknr``, the Austrian ``FS_KENNUNG`` and ``GEO_ID``), whatever their case. They do not
+name the fields: a farm's field number repeats across farms."""
+CROP_KEYS = ("crop", "Afgroede", "SNAR_BEZEICHNUNG", "gewas")
+"""Properties that hold a parcel's crop in the registers read here, whatever their case."""
 
 
 _INTERNAL = ("source_file", "source_format", "feature_index", "crs_origin")
@@ -188,6 +197,26 @@ def _id_key(records: list[Record]) -> str | None:
         if any(r.properties.get(key) not in (None, "") for r in records):
             return key
     return None
+
+
+def property_key(properties: Iterable[Mapping[str, Any]], keys: tuple[str, ...]) -> str | None:
+    """The property name (as the file spells it) of the first of ``keys``, compared without
+    regard to case, that one of the fields' ``properties`` has a value for; None otherwise."""
+    properties = list(properties)
+    for wanted in keys:
+        for props in properties:
+            for name, value in props.items():
+                if name.casefold() == wanted.casefold() and value not in (None, ""):
+                    return name
+    return None
+
+
+def _selection_key(fields: list[Field]) -> str | None:
+    """What ``id=`` matches: the first of :data:`ID_KEYS`, else a register identifier."""
+    key = _id_key([Record(None, f.properties) for f in fields])
+    return (
+        key if key is not None else property_key((f.properties for f in fields), REGISTER_ID_KEYS)
+    )
 
 
 def _text(value: Any) -> str:
@@ -417,7 +446,7 @@ def read_fields(
 
 
 def _describe_choices(fields: list[Field]) -> str:
-    key = _id_key([Record(None, f.properties) for f in fields])
+    key = _selection_key(fields)
     shown = []
     for k, f in enumerate(fields[:5]):
         label = f"{k}"
@@ -452,7 +481,7 @@ def _select(
         chosen = [(index % len(fields), fields[index])]
     if id is not None:
         wanted = _text(id)
-        key = _id_key([Record(None, f.properties) for f in fields])
+        key = _selection_key(fields)
         chosen = [
             (k, f)
             for k, f in chosen
@@ -464,11 +493,14 @@ def _select(
                 f"{'property ' + repr(key) if key else 'the field names'}): "
                 + _describe_choices(fields)
             )
-    for key, value in (where or {}).items():
-        if not any(key in f.properties for f in fields):
-            names = sorted({k for f in fields for k in f.properties} - set(_INTERNAL))
+    for asked, value in (where or {}).items():
+        names = sorted({k for f in fields for k in f.properties} - set(_INTERNAL))
+        key = next((k for k in names if k == asked), None) or next(
+            (k for k in names if k.casefold() == str(asked).casefold()), None
+        )
+        if key is None:
             raise FieldSelectionError(
-                f"no field of {label} has a property {key!r}: properties are {names}"
+                f"no field of {label} has a property {asked!r}: properties are {names}"
             )
         wanted = _text(value).casefold()
         before = chosen
@@ -514,8 +546,9 @@ def read_field(
     A file with one parcel needs no selector. Otherwise choose by ``index`` (0-based, file
     order), by ``id`` (compared as text with the first of the properties ``id``, ``src_index``,
     ``fid``, ``name``, ``Name`` the file has, or with the field name such as
-    ``dk_parcels-3``), or by ``where`` (every key equal to its value, ignoring case). Selectors
-    combine.
+    ``dk_parcels-3``; in a file with none of them, a register identifier of
+    :data:`REGISTER_ID_KEYS`), or by ``where`` (every key equal to its value, keys and values
+    compared without regard to case). Selectors combine.
 
     Parameters
     ----------
