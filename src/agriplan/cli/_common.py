@@ -186,7 +186,10 @@ IdOpt = Annotated[
     str | None,
     typer.Option(
         "--id",
-        help="Pick the field with this id (property id, src_index, fid or name; or its name).",
+        help=(
+            "Pick the field with this id (property id, src_index, fid or name; else a register "
+            "number such as Marknr or FS_KENNUNG; or its name)."
+        ),
     ),
 ]
 WhereOpt = Annotated[
