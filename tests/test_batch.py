@@ -174,3 +174,49 @@ def test_cli_options_reach_worker_processes(register_file):
     result = _batch_cover(register_file, "--end-overlap", "0.5", "--workers", "2", "--json")
     assert result.exit_code == 0, result.output
     assert [r["status"] for r in json.loads(result.stdout)] == ["planned", "planned"]
+
+
+def test_fields_below_the_minimum_area_are_skipped_rows_in_place():
+    # rectangle 0.72 ha, strip 0.08 ha, square 0.81 ha
+    got = plan_many(FIELDS, MACHINE, min_area_ha=0.75, workers=2)
+    assert [(r.field, r.status) for r in got] == [
+        ("rectangle", PlanStatus.SKIPPED),
+        ("strip", PlanStatus.SKIPPED),
+        ("square", PlanStatus.PLANNED),
+    ]
+    assert "0.75 ha" in got[0].reason and got[0].metrics == {}
+    with pytest.raises(InvalidInputError, match="min_area_ha"):
+        plan_many(FIELDS, MACHINE, min_area_ha=-1.0)
+
+
+def test_rows_carry_the_register_id_and_crop():
+    fld = Field(box(0, 0, 120, 60), name="f", properties={"MARKNR": "7-0", "Afgroede": "Vårbyg"})
+    (row,) = plan_many([fld], MACHINE)
+    assert (row.parcel_id, row.crop) == ("7-0", "Vårbyg")
+    assert row.as_flat_dict()["crop"] == "Vårbyg"
+
+
+def test_cli_lists_skipped_parcels_and_warns_as_cover_does(register_file, monkeypatch):
+    from agriplan import batch
+
+    original = batch.plan_one
+
+    def with_sharp_corners(item, machine, options=None):
+        row = original(item, machine, options)
+        return batch.BatchRow(**{**row.__dict__, "metrics": {**row.metrics, "sharp_corners": 3}})
+
+    monkeypatch.setattr(batch, "plan_one", with_sharp_corners)
+    # wheat 0.72 ha, beet 0.81 ha
+    result = _batch_cover(register_file, "--min-area", "0.75", "--headland-passes", "2")
+    assert result.exit_code == 0, result.output
+    assert (
+        "skipped" in result.stdout and "smaller than the minimum area of 0.75 ha" in result.stdout
+    )
+    assert "3 sharp corner(s)" in result.stdout
+    assert "1 planned, 1 skipped" in result.stdout
+
+
+def test_cli_headland_passes_reach_every_plan(register_file, seen_options):
+    result = _batch_cover(register_file, "--headland-passes", "2", "--json")
+    assert result.exit_code == 0, result.output
+    assert [o.headland_passes for o in seen_options] == [2, 2]

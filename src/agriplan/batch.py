@@ -33,6 +33,7 @@ class PlanStatus(StrEnum):
     """What became of one field of a batch."""
 
     PLANNED = "planned"
+    SKIPPED = "skipped"  # left out by the batch's own rule (smaller than its minimum area)
     INFEASIBLE = "infeasible"  # valid field, but no drivable plan exists (reason says why)
     INVALID = "invalid"  # the field or the options are wrong for this field
     UNSUPPORTED = "unsupported"
@@ -43,7 +44,9 @@ class PlanStatus(StrEnum):
 class BatchRow:
     """One field of a batch: its figures, or why it was not planned.
 
-    Areas in m² (``area_ha`` in hectares), lengths in metres, times in seconds.
+    Areas in m² (``area_ha`` in hectares), lengths in metres, times in seconds. ``parcel_id``
+    and ``crop`` are the register's own, where the field's properties hold them
+    (:data:`agriplan.geo.read.REGISTER_ID_KEYS`, :data:`agriplan.geo.read.CROP_KEYS`).
     """
 
     field: str
@@ -51,6 +54,8 @@ class BatchRow:
     area_ha: float
     obstacles: int
     status: PlanStatus
+    parcel_id: str = ""
+    crop: str = ""
     reason: str = ""
     seconds: float = 0.0
     metrics: dict[str, Any] = dataclasses.field(default_factory=dict)
@@ -70,6 +75,43 @@ _STATUS_OF: tuple[tuple[type[AgriplanError], PlanStatus], ...] = (
 )
 
 
+def _register(fld: Field) -> tuple[str, str]:
+    """The field's register id and crop, as text ("" where its properties hold none)."""
+    from agriplan.geo.read import CROP_KEYS, REGISTER_ID_KEYS, property_key
+
+    def value(keys: tuple[str, ...]) -> str:
+        key = property_key([fld.properties], keys)
+        v = fld.properties.get(key) if key else None
+        if isinstance(v, float) and v.is_integer():
+            v = int(v)
+        return "" if v is None else str(v)
+
+    return value(REGISTER_ID_KEYS), value(CROP_KEYS)
+
+
+def _row(
+    item: tuple[int, Field],
+    status: PlanStatus,
+    reason: str = "",
+    seconds: float = 0.0,
+    metrics: dict[str, Any] | None = None,
+) -> BatchRow:
+    index, fld = item
+    parcel_id, crop = _register(fld)
+    return BatchRow(
+        field=fld.name,
+        index=index,
+        area_ha=round(fld.area_ha, 4),
+        obstacles=len(fld.obstacles),
+        status=status,
+        parcel_id=parcel_id,
+        crop=crop,
+        reason=" ".join(reason.split()),
+        seconds=seconds,
+        metrics=metrics or {},
+    )
+
+
 def plan_one(item: tuple[int, Field], machine: Machine, options: Any = None) -> BatchRow:
     """Plan the coverage of one field and return its row (never raises for one bad field).
 
@@ -82,25 +124,15 @@ def plan_one(item: tuple[int, Field], machine: Machine, options: Any = None) -> 
     """
     from agriplan.coverage import plan_coverage
 
-    index, fld = item
     start = time.perf_counter()
 
     def row(
         status: PlanStatus, reason: str = "", metrics: dict[str, Any] | None = None
     ) -> BatchRow:
-        return BatchRow(
-            field=fld.name,
-            index=index,
-            area_ha=round(fld.area_ha, 4),
-            obstacles=len(fld.obstacles),
-            status=status,
-            reason=" ".join(reason.split()),
-            seconds=time.perf_counter() - start,
-            metrics=metrics or {},
-        )
+        return _row(item, status, reason, time.perf_counter() - start, metrics)
 
     try:
-        plan = plan_coverage(fld, machine, options)
+        plan = plan_coverage(item[1], machine, options)
     except AgriplanError as err:
         status = next((s for kind, s in _STATUS_OF if isinstance(err, kind)), PlanStatus.FAILED)
         return row(status, str(err))
@@ -121,6 +153,7 @@ def plan_many(
     options: Any = None,
     *,
     workers: int = 1,
+    min_area_ha: float = 0.0,
     on_row: Callable[[BatchRow], None] | None = None,
 ) -> list[BatchRow]:
     """Plan every field; rows come back in the order of ``fields``.
@@ -135,22 +168,34 @@ def plan_many(
         The same options for every field.
     workers : int
         1 plans in this process; more runs a pool of that many worker processes.
+    min_area_ha : float
+        Fields smaller than this (hectares) are not planned: their rows say ``skipped``.
     on_row : callable, optional
         Called with each row as it is done (in completion order), e.g. to advance a progress bar.
 
     Raises
     ------
     InvalidInputError
-        ``workers`` below 1.
+        ``workers`` below 1, or ``min_area_ha`` negative.
     """
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise InvalidInputError(f"workers must be a whole number of at least 1, got {workers!r}")
+    if not min_area_ha >= 0:
+        raise InvalidInputError(f"min_area_ha must be 0 or more hectares, got {min_area_ha!r}")
     items = [f if isinstance(f, tuple) else (i, f) for i, f in enumerate(fields)]
-    jobs = [(item, machine, options) for item in items]
+    small = [f.area_ha < min_area_ha for _, f in items]
+    jobs = [(item, machine, options) for item, s in zip(items, small, strict=True) if not s]
     if workers == 1:
-        return _collect(map(_plan_star, jobs), on_row)
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        return _collect(pool.map(_plan_star, jobs), on_row)
+        planned = _collect(map(_plan_star, jobs), on_row)
+    else:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            planned = _collect(pool.map(_plan_star, jobs), on_row)
+    done = iter(planned)
+    reason = f"smaller than the minimum area of {min_area_ha:g} ha"
+    return [
+        _row(item, PlanStatus.SKIPPED, reason) if s else next(done)
+        for item, s in zip(items, small, strict=True)
+    ]
 
 
 def _collect(

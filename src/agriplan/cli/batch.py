@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import statistics
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
@@ -22,6 +22,9 @@ from agriplan.cli._common import (
 
 __all__ = ["register"]
 
+if TYPE_CHECKING:
+    from agriplan.batch import BatchRow
+
 
 def cover_all(
     field_file: FieldArg,
@@ -33,10 +36,20 @@ def cover_all(
     end_overlap: _common.EndOverlapOpt = 1.0,
     mop_up: _common.MopUpOpt = None,
     where: WhereOpt = None,
+    headland_passes: Annotated[
+        int | None,
+        typer.Option(
+            "--headland-passes",
+            metavar="N",
+            help="Headland (T-area) width in working widths; default: fewest in which turns fit.",
+        ),
+    ] = None,
     min_area: Annotated[
         float,
         typer.Option(
-            "--min-area", metavar="HA", help="Plan only parcels of at least this area, hectares."
+            "--min-area",
+            metavar="HA",
+            help="Plan only parcels of at least this area, hectares (smaller ones: skipped).",
         ),
     ] = 0.0,
     workers: Annotated[
@@ -77,23 +90,27 @@ def cover_all(
     if min_area < 0:
         raise InvalidInputError(f"--min-area must be 0 or more hectares, got {min_area}")
     machine = _common.machine_from_options(width, turn_radius, machine_file, can_reverse=reverse)
-    options = CoverageOptions(**_common.planning_options(reproducible, end_overlap, mop_up))
+    options = CoverageOptions(
+        headland_passes=headland_passes,
+        **_common.planning_options(reproducible, end_overlap, mop_up),
+    )
+    _common.output_file(output, (".csv",), "-o")
     fields = _common.load_fields(field_file, crs=crs, repair=repair)
     chosen = select_fields(fields, where=_common.parse_where(where) or None, label=str(field_file))
-    chosen = [(i, f) for i, f in chosen if f.area_ha >= min_area]
-    if not chosen:
+    if not any(f.area_ha >= min_area for _, f in chosen):
         raise InvalidInputError(
             f"no parcel of {field_file} has at least {min_area} ha: lower --min-area"
         )
     if output is not None:
         _common.output_dir(output.parent, "-o")
     with Progress(console=_common.err_console, transient=True) as progress:
-        task = progress.add_task("planning", total=len(chosen))
+        task = progress.add_task("planning", total=sum(f.area_ha >= min_area for _, f in chosen))
         rows = plan_many(
             chosen,
             machine,
             options,
             workers=workers,
+            min_area_ha=min_area,
             on_row=lambda _row: progress.advance(task),
         )
     if output is not None:
@@ -112,12 +129,18 @@ def cover_all(
         con.print(f"median coverage {100 * cov:.2f} %, median planning time {secs:.2f} s")
 
 
-def _print_table(rows: list) -> None:
+def _print_table(rows: list[BatchRow]) -> None:
     from rich.table import Table
 
+    from agriplan.batch import PlanStatus
+
+    ids = any(r.parcel_id for r in rows)
+    crops = any(r.crop for r in rows)
     table = Table(
         "#",
         "field",
+        *(["id"] if ids else []),
+        *(["crop"] if crops else []),
         "ha",
         "obst.",
         "status",
@@ -126,6 +149,8 @@ def _print_table(rows: list) -> None:
         "outside m²",
         "off-tool m",
         "cells",
+        "sharp",
+        "unplanned m²",
         "s",
     )
     for r in rows:
@@ -137,23 +162,46 @@ def _print_table(rows: list) -> None:
                 f"{m['outside_area_m2']:.2f}",
                 f"{m['nonworking_length_m']:.0f}",
                 str(m["cells"]),
+                str(m.get("sharp_corners", 0)),
+                f"{m.get('skipped_area_m2', 0.0):.0f}",
             ]
             if m
-            else [""] * 5
+            else [""] * 7
         )
         table.add_row(
             str(r.index),
             r.field,
+            *([r.parcel_id] if ids else []),
+            *([r.crop] if crops else []),
             f"{r.area_ha:.2f}",
             str(r.obstacles),
             str(r.status),
             *figures,
-            f"{r.seconds:.2f}",
+            f"{r.seconds:.2f}" if r.status is not PlanStatus.SKIPPED else "",
         )
     _common.console.print(table)
     for r in rows:
         if r.reason:
             _common.console.print(f"#{r.index} {r.field} ({r.status}): {r.reason}", markup=False)
+        for warning in _warnings(r):
+            _common.console.print(f"#{r.index} {r.field} (planned): {warning}", markup=False)
+
+
+def _warnings(row: BatchRow) -> list[str]:
+    """What a planned row's figures say the user must look at (as ``cover`` warns)."""
+    m = row.metrics
+    out = []
+    if m.get("sharp_corners"):
+        out.append(
+            f"{m['sharp_corners']} sharp corner(s) where no manoeuvre of the turning radius "
+            "fits: the route changes heading on the spot there"
+        )
+    if m.get("skipped_area_m2", 0.0) >= 1.0:
+        out.append(
+            f"{m['skipped_area_m2']:.0f} m² left unplanned (no room for a track, or behind a "
+            "neck narrower than the implement)"
+        )
+    return out
 
 
 def register(app: typer.Typer) -> None:
