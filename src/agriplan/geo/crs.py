@@ -210,13 +210,13 @@ def check_coordinates(bounds: tuple[float, float, float, float], crs: CRS, where
         if looks_swapped(bounds):
             raise CRSError(
                 f"{where} looks like latitude/longitude in swapped order: the second coordinate "
-                f"runs {miny:.6g}..{maxy:.6g}, outside the ±90 degrees of a latitude, while the "
+                f"runs {miny:.10g}..{maxy:.10g}, outside the ±90 degrees of a latitude, while the "
                 f"first stays within ±90; write coordinates as lon,lat (x = longitude)"
             )
         raise CRSError(
-            f"{where} has coordinates x {minx:.6g}..{maxx:.6g}, y {miny:.6g}..{maxy:.6g}, which "
-            f"are not lon/lat degrees, but its CRS is {crs_label(crs)}: the file is projected; "
-            "pass its real CRS with --crs (crs=...), e.g. --crs EPSG:25832"
+            f"{where} has coordinates x {minx:.10g}..{maxx:.10g}, y {miny:.10g}..{maxy:.10g}, "
+            f"which are not lon/lat degrees, but its CRS is {crs_label(crs)}: the file is "
+            "projected; pass its real CRS with --crs (crs=...), e.g. --crs EPSG:25832"
         )
     if (
         crs.is_projected
@@ -225,7 +225,7 @@ def check_coordinates(bounds: tuple[float, float, float, float], crs: CRS, where
         and (maxy - miny) < 1.0
     ):
         raise CRSError(
-            f"{where} has coordinates x {minx:.6g}..{maxx:.6g}, y {miny:.6g}..{maxy:.6g} that "
+            f"{where} has coordinates x {minx:.10g}..{maxx:.10g}, y {miny:.10g}..{maxy:.10g} that "
             f"look like lon/lat degrees, but its CRS is the projected {crs_label(crs)}: "
             "fix the CRS of the file (EPSG:4326 for lon/lat)"
         )

@@ -244,7 +244,7 @@ def _resolve_crs(layer: Layer, user_crs: CRS | None, path: Path, bounds: tuple) 
     minx, miny, maxx, maxy = bounds
     raise FieldFileError(
         f"{path.name} names no coordinate reference system and its coordinates "
-        f"(x {minx:.6g}..{maxx:.6g}, y {miny:.6g}..{maxy:.6g}) are not lon/lat degrees: "
+        f"(x {minx:.10g}..{maxx:.10g}, y {miny:.10g}..{maxy:.10g}) are not lon/lat degrees: "
         "pass the CRS they are in with --crs (crs=...), e.g. --crs EPSG:25832"
     )
 
