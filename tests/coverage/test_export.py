@@ -112,3 +112,20 @@ def test_plot_writes_a_png(plan, tmp_path) -> None:
     path = plot_plan(plan, tmp_path / "plan.png")
     with Image.open(path) as img:
         assert img.format == "PNG" and img.size[0] > 400
+
+
+def test_plot_legend_names_the_headland_shading(plan, tmp_path, monkeypatch) -> None:
+    from matplotlib.figure import Figure
+
+    legends: list[list[str]] = []
+    save = Figure.savefig
+
+    def spy(fig, *args, **kwargs):
+        legends.append([t.get_text() for t in fig.axes[0].get_legend().get_texts()])
+        return save(fig, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, "savefig", spy)
+    plot_plan(plan, tmp_path / "plan.png")
+    (labels,) = legends
+    assert sum(label.startswith("headland") for label in labels) == 1
+    assert {"work", "turn", "start", "end"} <= set(labels)

@@ -22,7 +22,8 @@ def plot_plan(
 ) -> Path:
     """Draw ``plan`` into a PNG file and return its path.
 
-    Field boundary and obstacles in black, headlands (T-areas) shaded, the ground the route
+    Field boundary and obstacles in black, headlands (T-areas) shaded (the ground left white is
+    worked by the tracks), the ground the route
     leaves unworked in red, cells outlined when there are several, the route coloured by
     segment type (work green, turn orange, transit blue, mop-up passes purple, reverse
     dashed), start (circle) and end (square) marked. Axes
@@ -39,12 +40,15 @@ def plot_plan(
     fig, ax = plt.subplots(figsize=(8, 8))
     try:
         b = plan.field.boundary
+        shaded = False
         for poly in plan.headlands:
             for part in getattr(poly, "geoms", [poly]):
                 if part.is_empty:
                     continue
                 x, y = part.exterior.xy
-                ax.fill(x, y, color="#f3e6c4", zorder=1, label="_headland")
+                label = "_" if shaded else "headland (the rest: tracks)"
+                ax.fill(x, y, color="#f3e6c4", zorder=1, label=label)
+                shaded = True
         if len(plan.cells) > 1:
             for cell in plan.cells:
                 x, y = cell.exterior.xy
