@@ -26,6 +26,7 @@ __all__ = [
     "CrsOpt",
     "EnergyOpt",
     "FieldArg",
+    "HeadlandPassesOpt",
     "IdOpt",
     "IdlePowerOpt",
     "IndexOpt",
@@ -181,6 +182,14 @@ FieldArg = Annotated[
 IndexOpt = Annotated[
     int | None,
     typer.Option("--index", help="Pick the field at this position in the file (0-based)."),
+]
+HeadlandPassesOpt = Annotated[
+    int | None,
+    typer.Option(
+        "--headland-passes",
+        metavar="N",
+        help="Headland (T-area) width in working widths; default: fewest in which turns fit.",
+    ),
 ]
 IdOpt = Annotated[
     str | None,

@@ -36,14 +36,7 @@ def cover_all(
     end_overlap: _common.EndOverlapOpt = 1.0,
     mop_up: _common.MopUpOpt = None,
     where: WhereOpt = None,
-    headland_passes: Annotated[
-        int | None,
-        typer.Option(
-            "--headland-passes",
-            metavar="N",
-            help="Headland (T-area) width in working widths; default: fewest in which turns fit.",
-        ),
-    ] = None,
+    headland_passes: _common.HeadlandPassesOpt = None,
     min_area: Annotated[
         float,
         typer.Option(

@@ -40,14 +40,7 @@ def cover(
     field_file: FieldArg,
     width: WidthOpt = None,
     turn_radius: TurnRadiusOpt = None,
-    headland_passes: Annotated[
-        int | None,
-        typer.Option(
-            "--headland-passes",
-            metavar="N",
-            help="Headland (T-area) width in working widths; default: fewest in which turns fit.",
-        ),
-    ] = None,
+    headland_passes: _common.HeadlandPassesOpt = None,
     work: Annotated[
         _Work,
         typer.Option(
