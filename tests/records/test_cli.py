@@ -3,17 +3,23 @@
 from __future__ import annotations
 
 import json
+from datetime import date
 from pathlib import Path
 
 import geopandas as gpd
+import numpy as np
 import pandas as pd
 import pyogrio
 import pytest
 import rasterio
+import shapely
+from shapely.geometry import box
 from typer.testing import CliRunner
 
 from agriplan.cli.main import app
 from agriplan.records import open_store, read_applications_csv
+
+from ._builders import make_record
 
 runner = CliRunner()
 
@@ -128,9 +134,64 @@ def test_residue_json_and_raster(db: Path, tmp_path: Path) -> None:
     assert res["ingredient"] == "boscalid" and res["mrl_mg_per_kg"] == 5.0
     assert res["exceeds_mrl"] is True and res["safe_date"] > "2025-09-10"
     with rasterio.open(tif) as src:
-        band = src.read(1)
-        assert src.crs.to_epsg() == 27700
+        band = src.read(1, masked=True)
+        assert src.crs.to_epsg() == 27700 and np.isnan(src.nodata)
         assert band.max() == pytest.approx(res["residue_mg_per_kg"], rel=1e-6)
+    # the map covers the ground the block's records cover, no data elsewhere
+    with open_store(db, create=False) as store:
+        sprayed = shapely.union_all(
+            [r.sprayed_area for r in store.query(field="2019-a-3", start=date(2025, 1, 1))]
+        )
+    centres = _centres(tif)
+    on = shapely.contains_xy(sprayed, *centres)
+    edge = shapely.dwithin(sprayed.boundary, shapely.points(*centres), 0.01)
+    assert np.array_equal(band.mask.ravel()[~edge], ~on[~edge])
+    assert (band.compressed() > 0).all()  # every sprayed cell holds boscalid
+
+
+def _centres(tif: Path) -> tuple[np.ndarray, np.ndarray]:
+    with rasterio.open(tif) as src:
+        rows, cols = np.indices(src.shape)
+        x, y = src.xy(rows.ravel(), cols.ravel())
+    return np.asarray(x), np.asarray(y)
+
+
+def test_residue_raster_over_the_field_boundary(db: Path, tmp_path: Path, examples: Path) -> None:
+    blocks = examples / "records" / "jojo_blocks.geojson"
+    tif = tmp_path / "boscalid.tif"
+    args = ["records", "residue", "--db", str(db), "--field", "2019-a-3", "--start", "2025-01-01"]
+    args += ["--at", "2025-09-10", "--ingredient", "boscalid", "--raster", str(tif)]
+    result = runner.invoke(app, [*args, "--fields", str(blocks)])
+    assert result.exit_code == 0, result.output
+    block = gpd.read_file(blocks).set_index("field_id").geometry["2019-a-3"]
+    centres = _centres(tif)
+    on = shapely.contains_xy(block, *centres)
+    edge = shapely.dwithin(block.boundary, shapely.points(*centres), 0.01)
+    with rasterio.open(tif) as src:
+        band = src.read(1, masked=True)
+    assert np.array_equal(band.mask.ravel()[~edge], ~on[~edge])
+    assert (band.compressed() == 0).any() and band.max() > 5.0  # unsprayed corners are 0
+    renamed = tmp_path / "renamed.geojson"
+    gpd.read_file(blocks).rename(columns={"field_id": "block"}).to_file(renamed)
+    for extra, message in [
+        (["--fields", str(renamed)], "has no column 'field_id'"),
+        (["--fields", str(renamed), "--field-id-column", "variety"], "has no boundary for field"),
+    ]:
+        failed = runner.invoke(app, [*args, *extra])
+        assert failed.exit_code == 1 and message in " ".join(failed.output.split())
+    alone = runner.invoke(app, [*args[:6], "--fields", str(blocks)])
+    assert alone.exit_code == 1 and "--fields is for the --raster map" in alone.output
+    wrong = runner.invoke(app, [*args[:-1], str(tmp_path / "map.txt")])
+    assert wrong.exit_code == 1 and "use a .tif or .geojson" in wrong.output
+
+
+def test_list_prints_large_areas_in_full(tmp_path: Path) -> None:
+    db = tmp_path / "big.gpkg"
+    with open_store(db) as store:
+        store.append([make_record(geometry=box(0, 0, 250, 100))])  # 25 000 m²
+    result = runner.invoke(app, ["records", "list", "--db", str(db)], env={"COLUMNS": "200"})
+    assert result.exit_code == 0, result.output
+    assert " 25000 " in result.output and "e+" not in result.output
 
 
 def test_phi_violation_is_reported(db: Path, tmp_path: Path) -> None:
@@ -222,3 +283,10 @@ def test_list_touching_a_polygon(db: Path, examples: Path) -> None:
     with open_store(db, create=False) as store:
         want = [r.id for r in store.query(touching=spot)]
     assert [r["id"] for r in rows] == want
+
+
+def test_add_one_record_says_record(db: Path, examples: Path) -> None:
+    correction = examples / "records" / "correction.csv"
+    result = runner.invoke(app, ["records", "add", str(correction), "--db", str(db)])
+    assert result.exit_code == 0, result.output
+    assert "added 1 record (id 101) to" in " ".join(result.output.split())

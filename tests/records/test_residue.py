@@ -9,11 +9,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 import rasterio
+import shapely
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from shapely.geometry import box
 
-from agriplan.errors import InvalidRecordError
+from agriplan.errors import InvalidInputError, InvalidRecordError
 from agriplan.records import load_catalog
 from agriplan.records.catalog import DecayModel, Substance
 from agriplan.records.residue import (
@@ -26,6 +27,7 @@ from agriplan.records.residue import (
     residue_at,
     residue_raster,
     safe_harvest_date,
+    write_residue_geojson,
     write_residue_geotiff,
 )
 
@@ -200,14 +202,93 @@ def test_residue_raster_adds_overlaps(tmp_path: Path, catalog) -> None:
     one = 40.0 * 0.5  # 40 mg/kg after one half-life
     assert grid.shape == (10, 40)
     assert np.allclose(grid[:, :10], one) and np.allclose(grid[:, 10:20], 2 * one)
-    assert np.allclose(grid[:, 20:30], one) and np.allclose(grid[:, 30:], 0.0)
+    assert np.allclose(grid[:, 20:30], one) and np.isnan(grid[:, 30:]).all()  # no record there
+    field, _ = residue_raster(
+        [left, right], "alpha", at=at, catalog=catalog, cell_m=1.0, bounds=box(0, 0, 40, 10)
+    )
+    assert np.array_equal(field[:, :30], grid[:, :30]) and (field[:, 30:] == 0.0).all()
     out = write_residue_geotiff(tmp_path / "alpha.tif", grid, transform, "EPSG:25832")
     with rasterio.open(out) as src:
         assert src.crs.to_epsg() == 25832 and src.res == (1.0, 1.0)
-        assert np.allclose(src.read(1), grid.astype(np.float32))
+        assert np.allclose(src.read(1)[:, :30], grid[:, :30].astype(np.float32))
         assert src.bounds == (0.0, 0.0, 40.0, 10.0)
     with pytest.raises(InvalidRecordError, match="positive number of metres"):
         residue_raster([left], "alpha", at=at, catalog=catalog, cell_m=0)
+    with pytest.raises(InvalidRecordError, match="minx < maxx"):
+        residue_raster([left], "alpha", at=at, catalog=catalog, bounds=(10, 0, 0, 10))
+    with pytest.raises(InvalidRecordError, match="empty or area-less"):
+        residue_raster([left], "alpha", at=at, catalog=catalog, bounds=box(0, 0, 0, 10))
+
+
+@pytest.fixture(scope="module")
+def shared_catalog(tmp_path_factory: pytest.TempPathFactory):
+    path = tmp_path_factory.mktemp("catalog") / "test_catalog.toml"
+    path.write_text(CATALOG_TOML)
+    return load_catalog(path, include_default=False)
+
+
+_corner = st.integers(0, 24)
+_size = st.integers(1, 12)
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    spray=st.tuples(_corner, _corner, _size, _size),
+    field=st.none() | st.tuples(_corner, _corner, _size, _size),
+)
+def test_geotiff_declares_nodata_off_the_field(
+    tmp_path_factory: pytest.TempPathFactory, shared_catalog, spray, field
+) -> None:
+    t = datetime(2024, 7, 1, 6, tzinfo=UTC)
+    sprayed = box(spray[0], spray[1], spray[0] + spray[2], spray[1] + spray[3])
+    rec = make_record(time=t, geometry=sprayed, crop_stage="BBCH 75")
+    ground = (
+        None if field is None else box(field[0], field[1], field[0] + field[2], field[1] + field[3])
+    )
+    grid, transform = residue_raster(
+        [rec], "alpha", at=t + timedelta(days=7), catalog=shared_catalog, bounds=ground
+    )
+    out = tmp_path_factory.mktemp("tif") / "alpha.tif"
+    write_residue_geotiff(out, grid, transform, "EPSG:25832")
+    with rasterio.open(out) as src:
+        assert src.nodata is not None and math.isnan(src.nodata)
+        band = src.read(1, masked=True)
+        rows, cols = np.indices(band.shape)
+        x, y = src.xy(rows.ravel(), cols.ravel())  # cell centres
+    # oracle: point-in-polygon of each cell centre; cell edges lie on whole metres, centres never
+    on_field = shapely.contains_xy(ground if ground is not None else sprayed, x, y)
+    in_spray = shapely.contains_xy(sprayed, x, y)
+    expected = np.where(in_spray, 20.0, 0.0)  # 40 mg/kg after one half-life
+    assert np.array_equal(band.mask.ravel(), ~on_field)
+    assert np.array_equal(band.filled(-1.0).ravel(), np.where(on_field, expected, -1.0))
+
+
+def test_raster_files_are_replaced_whole(tmp_path: Path, catalog, monkeypatch) -> None:
+    import geopandas as gpd
+
+    t = datetime(2024, 7, 1, 6, tzinfo=UTC)
+    rec = make_record(time=t, geometry=box(0, 0, 20, 10), crop_stage="BBCH 75")
+    grid, transform = residue_raster([rec], "alpha", at=t, catalog=catalog)
+    tif = write_residue_geotiff(tmp_path / "alpha.tif", grid, transform, "EPSG:25832")
+    geojson = write_residue_geojson(tmp_path / "alpha.geojson", grid, transform, "EPSG:25832")
+    before = {p.name: p.read_bytes() for p in (tif, geojson)}
+    assert len(gpd.read_file(geojson)) == 200  # every sprayed 1 m cell
+    with pytest.raises(rasterio.errors.CRSError):
+        write_residue_geotiff(tif, grid * 2, transform, "not a CRS")
+
+    def broken(self, path, **kwargs):
+        Path(path).write_text('{"type": "FeatureCollection", "feat')
+        raise OSError("disk full")
+
+    monkeypatch.setattr(gpd.GeoDataFrame, "to_file", broken)
+    with pytest.raises(OSError, match="disk full"):
+        write_residue_geojson(geojson, grid * 2, transform, "EPSG:25832")
+    assert {p.name: p.read_bytes() for p in (tif, geojson)} == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([*before, "test_catalog.toml"])
+    with pytest.raises(InvalidInputError, match=r"folder .* does not exist"):
+        write_residue_geotiff(tmp_path / "no" / "a.tif", grid, transform, None)
+    with pytest.raises(InvalidRecordError, match="non-empty 2-D array"):
+        write_residue_geotiff(tif, grid[0], transform, None)
 
 
 def test_default_catalogue_gives_a_plausible_penconazole_case() -> None:

@@ -285,7 +285,8 @@ def test_outside_its_field(store: RecordStore) -> None:
     store.append([make_record(geometry=box(0, 0, 100.5, 100))], boundaries=fields)
     with pytest.raises(
         InvalidRecordError,
-        match=r"has 1000\.0 m² outside the field boundary, reaching more than 1 m",
+        match=r"item 1 of the batch \(.*\) has 1000\.0 m² outside the field boundary, reaching "
+        r"more than 1 m",
     ):
         store.append(
             [make_record(geometry=box(0, 0, 50, 50)), make_record(geometry=box(50, 0, 110, 100))],

@@ -15,6 +15,7 @@ from agriplan.errors import InvalidInputError
 __all__ = ["register"]
 
 _DEFAULT_DB = "agriplan-records.gpkg"
+_RASTER_SUFFIXES = {".tif": "tif", ".tiff": "tif", ".geojson": "geojson", ".json": "geojson"}
 
 DbOpt = Annotated[Path, typer.Option("--db", help="Record store to read, a GeoPackage file.")]
 NewDbOpt = Annotated[
@@ -131,8 +132,15 @@ def _print_frame(frame: Any, title: str, as_json: bool) -> None:
     for col in frame.columns:
         table.add_column(str(col), justify="right" if frame[col].dtype.kind in "fi" else "left")
     for row in frame.itertuples(index=False):
-        table.add_row(*(f"{v:.4g}" if isinstance(v, float) else str(v) for v in row))
+        table.add_row(*(_number(v) if isinstance(v, float) else str(v) for v in row))
     _common.console.print(table)
+
+
+def _number(value: float) -> str:
+    """Four significant digits, but every whole digit of values from 1000 up (m², kg, ...)."""
+    if value != value:
+        return "-"
+    return f"{value:.0f}" if abs(value) >= 1000 else f"{value:.4g}"
 
 
 def add(
@@ -168,9 +176,8 @@ def add(
     with open_store(db) as store:
         ids = store.append(records, boundaries=boundaries, tolerance_m=tolerance_m)
         total = len(store)
-    _common.console.print(
-        f"added {len(ids)} records (ids {ids[0]}-{ids[-1]}) to {db}; it holds {total} current"
-    )
+    which = f"record (id {ids[0]})" if len(ids) == 1 else f"records (ids {ids[0]}-{ids[-1]})"
+    _common.console.print(f"added {len(ids)} {which} to {db}; it holds {total} current")
 
 
 def list_(
@@ -312,12 +319,26 @@ def residue(
         typer.Option("--raster", help="Write the residue map of --ingredient: .tif or .geojson."),
     ] = None,
     cell_m: Annotated[float, typer.Option("--cell-m", help="Raster cell size, m.")] = 1.0,
+    fields: Annotated[
+        Path | None,
+        typer.Option(
+            "--fields",
+            help="Polygon layer of field boundaries: the --raster covers the records' fields "
+            "(0 where unsprayed); default: the ground the records cover.",
+        ),
+    ] = None,
+    field_id_column: Annotated[
+        str, typer.Option("--field-id-column", help="Column of --fields holding the field id.")
+    ] = "field_id",
     products: ProductsOpt = None,
     as_json: JsonOpt = False,
 ) -> None:
     """Predict residues (mg/kg, worst spot), the MRL, the earliest safe harvest, the PHI check.
 
     Applications add up where they overlap; the table shows the worst spot of the field.
+
+    --raster writes the map of --ingredient; cells off the field are no data (NaN in the GeoTIFF,
+    left out of the GeoJSON).
 
     Example: agriplan records residue --db out/records.gpkg --field 2019-a-3 --start 2025-01-01
     --at 2025-08-20 --harvest 2025-09-10
@@ -331,6 +352,13 @@ def residue(
     )
     from agriplan.records.store import open_store
 
+    if raster is not None:
+        if ingredient is None:
+            raise InvalidInputError("--raster needs --ingredient (one map per active ingredient)")
+        if raster.suffix.lower() not in _RASTER_SUFFIXES:
+            raise InvalidInputError(f"--raster {raster.name}: use a .tif or .geojson file name")
+    elif fields is not None:
+        raise InvalidInputError("--fields is for the --raster map; give --raster too")
     catalog = _catalog(products)
     when = _when(at, "--at") or _when(harvest, "--harvest")
     with open_store(db, create=False) as store:
@@ -338,7 +366,8 @@ def residue(
         records = store.query(**filters)
         crs = None if store.crs is None else store.crs.to_string()
     if not records:
-        raise InvalidInputError("no records match; check --field, --crop and --start")
+        raise InvalidInputError("no records match; check --field, --plot, --crop and --start")
+    ground = None if fields is None else _field_ground(records, fields, field_id_column, crs)
     names = [ingredient] if ingredient else None
     results = predict_residue(records, catalog=catalog, crop=crop, at=when, ingredients=names)
     violations = []
@@ -347,9 +376,7 @@ def residue(
         day = day.date() if isinstance(day, datetime) else day
         assert day is not None
         violations = check_phi(records, day, catalog=catalog, crop=crop)
-    if raster is not None:
-        if ingredient is None:
-            raise InvalidInputError("--raster needs --ingredient (one map per active ingredient)")
+    if raster is not None and ingredient is not None:
         grid, transform = residue_raster(
             records,
             ingredient,
@@ -357,13 +384,12 @@ def residue(
             catalog=catalog,
             crop=crop,
             cell_m=cell_m,
+            bounds=ground,
         )
-        if raster.suffix.lower() in (".tif", ".tiff"):
+        if _RASTER_SUFFIXES[raster.suffix.lower()] == "tif":
             write_residue_geotiff(raster, grid, transform, crs, description=f"{ingredient} mg/kg")
-        elif raster.suffix.lower() in (".geojson", ".json"):
-            write_residue_geojson(raster, grid, transform, crs)
         else:
-            raise InvalidInputError(f"--raster {raster.name}: use a .tif or .geojson file name")
+            write_residue_geojson(raster, grid, transform, crs)
     if as_json:
         payload = {
             "residues": [r.to_dict() for r in results],
@@ -402,6 +428,23 @@ def residue(
         )
     if raster is not None:
         _common.console.print(f"wrote {raster}")
+
+
+def _field_ground(records: list[Any], fields: Path, id_column: str, crs: str | None) -> Any:
+    """The union of the boundaries, from ``fields``, of the fields the records name."""
+    import shapely
+
+    from agriplan.records.importing import read_field_boundaries
+
+    boundaries = read_field_boundaries(fields, id_column, crs=crs)
+    named = sorted({r.field_id for r in records})
+    missing = [f for f in named if f not in boundaries]
+    if missing:
+        raise InvalidInputError(
+            f"--fields {fields.name} has no boundary for field {', '.join(map(repr, missing))} "
+            f"in column {id_column!r}; check the file or --field-id-column"
+        )
+    return shapely.union_all([boundaries[f] for f in named])
 
 
 def export(

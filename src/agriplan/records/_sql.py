@@ -147,15 +147,15 @@ def check_boundaries(
         if rec.field_id not in boundaries:
             known = ", ".join(sorted(map(str, boundaries))[:10])
             raise InvalidRecordError(
-                f"record {i} names field {rec.field_id!r}, which has no boundary among those given "
-                f"({known}); check the field id"
+                f"item {i} of the batch names field {rec.field_id!r}, which has no boundary among "
+                f"those given ({known}); check the field id"
             )
         item = boundaries[rec.field_id]
         boundary = item.boundary if isinstance(item, Field) else item
         if isinstance(item, Field) and item.crs is not None and rec.crs is not None:
             if not CRS.from_user_input(rec.crs).equals(item.crs):
                 raise CRSError(
-                    f"record {i} is in {rec.crs} but field {rec.field_id!r} is in "
+                    f"item {i} of the batch is in {rec.crs} but field {rec.field_id!r} is in "
                     f"{crs_text(item.crs)}; "
                     "give the record in the field's CRS"
                 )
@@ -163,10 +163,9 @@ def check_boundaries(
         if beyond > 1e-6:
             outside = shapely.difference(rec.sprayed_area, boundary).area
             raise InvalidRecordError(
-                f"record {i} ({rec.time:%Y-%m-%d %H:%M}Z, field {rec.field_id!r}) has "
+                f"item {i} of the batch ({rec.time:%Y-%m-%d %H:%M}Z, field {rec.field_id!r}) has "
                 f"{outside:.1f} m² outside the field boundary, reaching more than "
-                f"{tolerance_m:g} m "
-                "over it; check the field id and the CRS"
+                f"{tolerance_m:g} m over it; check the field id and the CRS"
             )
 
 

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 import os
+import uuid
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from datetime import UTC, date, datetime, time, timedelta
@@ -33,12 +34,13 @@ import numpy.typing as npt
 import shapely
 from shapely.geometry.base import BaseGeometry
 
-from agriplan.errors import InvalidRecordError
+from agriplan.errors import InvalidInputError, InvalidRecordError
 from agriplan.records.catalog import Catalog, DecayModel, Substance, default_catalog
 from agriplan.records.model import ApplicationRecord
 
 __all__ = [
     "DEFAULT_HORIZON_DAYS",
+    "GEOTIFF_NODATA",
     "MIN_ZONE_PIECE_M2",
     "Deposit",
     "PhiViolation",
@@ -58,6 +60,8 @@ __all__ = [
 
 #: Overlap pieces smaller than this are rounding slivers, not overlaps, m².
 MIN_ZONE_PIECE_M2 = 0.01
+#: No-data value of the residue GeoTIFF: cells off the field.
+GEOTIFF_NODATA = math.nan
 #: How far ahead the safe harvest date is searched, days.
 DEFAULT_HORIZON_DAYS = 3650
 _DAY_S = 86_400.0
@@ -456,18 +460,23 @@ def residue_raster(
     """The residue of ``ingredient`` at ``at`` on a grid, mg/kg, place by place.
 
     Each cell (its centre) sums the decayed deposits of the records whose sprayed area covers it.
+    Cells off the mapped ground are NaN (no data): the ground is the field when ``bounds`` is a
+    geometry (then unsprayed parts of the field are 0 and sprayed cells beyond it NaN), and
+    otherwise the ground any of ``records`` covers, whichever its product.
 
     Parameters
     ----------
     cell_m : float
         Cell size, metres (> 0).
     bounds : (minx, miny, maxx, maxy) or geometry, optional
-        Extent in the records' CRS (e.g. the field boundary); default: the records' extent.
+        Extent in the records' CRS, or the field boundary (a polygon) the map covers; default:
+        the records' extent.
 
     Returns
     -------
     (array, transform)
-        ``array[row, col]`` (row 0 at the top, north), float64 mg/kg; the rasterio Affine transform.
+        ``array[row, col]`` (row 0 at the top, north), float64 mg/kg, NaN off the ground; the
+        rasterio Affine transform.
     """
     from rasterio import features
     from rasterio.enums import MergeAlg
@@ -486,9 +495,13 @@ def residue_raster(
         b = np.array([r.sprayed_area.bounds for r in recs])
         x0, y0, x1, y1 = b[:, 0].min(), b[:, 1].min(), b[:, 2].max(), b[:, 3].max()
     elif isinstance(bounds, BaseGeometry):
+        if bounds.is_empty or bounds.area <= 0.0:
+            raise InvalidRecordError(
+                f"the field to map is an empty or area-less {bounds.geom_type}; give its polygon"
+            )
         x0, y0, x1, y1 = bounds.bounds
     else:
-        x0, y0, x1, y1 = bounds
+        x0, y0, x1, y1 = _extent(bounds)
     x0 = math.floor(x0 / cell_m) * cell_m
     y1 = math.ceil(y1 / cell_m) * cell_m
     cols = max(1, math.ceil((x1 - x0) / cell_m))
@@ -521,7 +534,55 @@ def residue_raster(
             merge_alg=MergeAlg.add,
             dtype="float64",
         )
+    ground = [bounds] if isinstance(bounds, BaseGeometry) else [r.sprayed_area for r in recs]
+    inside = features.rasterize(
+        [(g, 1) for g in ground], out_shape=(rows, cols), transform=transform, fill=0, dtype="uint8"
+    )
+    grid[inside == 0] = np.nan
     return grid, transform
+
+
+def _extent(bounds: Any) -> tuple[float, float, float, float]:
+    try:
+        x0, y0, x1, y1 = (float(v) for v in bounds)
+    except (TypeError, ValueError):
+        raise InvalidRecordError(
+            f"bounds {bounds!r} must be (minx, miny, maxx, maxy) or a field polygon"
+        ) from None
+    if not all(map(math.isfinite, (x0, y0, x1, y1))) or x1 <= x0 or y1 <= y0:
+        raise InvalidRecordError(
+            f"bounds {bounds!r} must be finite with minx < maxx and miny < maxy"
+        )
+    return x0, y0, x1, y1
+
+
+def _check_grid(grid: Any, transform: Any) -> npt.NDArray[np.float64]:
+    from rasterio.transform import Affine
+
+    array = np.asarray(grid, dtype=np.float64)
+    if array.ndim != 2 or array.size == 0:
+        raise InvalidRecordError(
+            f"a residue grid is a non-empty 2-D array, got shape {array.shape}; use residue_raster"
+        )
+    if not isinstance(transform, Affine):
+        raise InvalidRecordError(
+            f"transform must be a rasterio Affine, got {type(transform).__name__}; "
+            "use the one residue_raster returns"
+        )
+    return array
+
+
+def _replace_atomically(out: Path, write: Any) -> Path:
+    """Write through ``write(tmp)`` to a temporary file beside ``out``, then move it into place."""
+    if not out.parent.is_dir():
+        raise InvalidInputError(f"cannot write {out}: folder {out.parent} does not exist")
+    tmp = out.with_name(f".{out.name}.{uuid.uuid4().hex}.tmp")
+    try:
+        write(tmp)
+        os.replace(tmp, out)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return out
 
 
 def write_residue_geotiff(
@@ -532,26 +593,35 @@ def write_residue_geotiff(
     *,
     description: str = "residue mg/kg",
 ) -> Path:
-    """Write a residue grid as a one-band float32 GeoTIFF (mg/kg; 0 where nothing was sprayed)."""
+    """Write a residue grid as a one-band float32 GeoTIFF, mg/kg.
+
+    Cells off the field (NaN in ``grid``, see :func:`residue_raster`) are no data: the file
+    declares NaN as its nodata value, so a GIS leaves them blank. Unsprayed ground on the field
+    is 0. The file is written beside ``path`` and moved into place, so it appears whole.
+    """
     import rasterio
 
-    out = Path(path)
-    with rasterio.open(
-        out,
-        "w",
-        driver="GTiff",
-        height=grid.shape[0],
-        width=grid.shape[1],
-        count=1,
-        dtype="float32",
-        crs=crs,
-        transform=transform,
-        compress="deflate",
-    ) as dst:
-        dst.write(grid.astype(np.float32), 1)
-        dst.set_band_description(1, description)
-        dst.update_tags(units="mg/kg")
-    return out
+    array = _check_grid(grid, transform).astype(np.float32)
+
+    def write(tmp: Path) -> None:
+        with rasterio.open(
+            tmp,
+            "w",
+            driver="GTiff",
+            height=array.shape[0],
+            width=array.shape[1],
+            count=1,
+            dtype="float32",
+            crs=crs,
+            transform=transform,
+            nodata=GEOTIFF_NODATA,
+            compress="deflate",
+        ) as dst:
+            dst.write(array, 1)
+            dst.set_band_description(1, description)
+            dst.update_tags(units="mg/kg")
+
+    return _replace_atomically(Path(path), write)
 
 
 def write_residue_geojson(
@@ -560,20 +630,21 @@ def write_residue_geojson(
     transform: Any,
     crs: str | None,
 ) -> Path:
-    """Write the sprayed cells of a residue grid as square polygons with ``residue_mg_per_kg``."""
+    """Write the sprayed cells of a residue grid as square polygons with ``residue_mg_per_kg``.
+
+    Cells with no residue (0) and cells off the field (NaN) are left out. The file is written
+    beside ``path`` and moved into place, so it appears whole.
+    """
     import geopandas as gpd
     from shapely import box
 
-    rows, cols = np.nonzero(grid > 0.0)
+    array = _check_grid(grid, transform)
+    rows, cols = np.nonzero(array > 0.0)
     size = transform.a
     x = transform.c + cols * size
     y = transform.f - rows * size
     cells = [box(a, b - size, a + size, b) for a, b in zip(x, y, strict=True)]
     df = gpd.GeoDataFrame(
-        {"row": rows, "col": cols, "residue_mg_per_kg": grid[rows, cols]}, geometry=cells, crs=crs
+        {"row": rows, "col": cols, "residue_mg_per_kg": array[rows, cols]}, geometry=cells, crs=crs
     )
-    out = Path(path)
-    if out.exists():
-        out.unlink()
-    df.to_file(out, driver="GeoJSON")
-    return out
+    return _replace_atomically(Path(path), lambda tmp: df.to_file(tmp, driver="GeoJSON"))
