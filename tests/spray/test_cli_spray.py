@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
+import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
@@ -25,7 +27,9 @@ def test_uniformity_table_and_json(examples):
     assert table.exit_code == 0, table.output
     assert "robot_card.png" in table.output and "brick.png" in table.output
     result = _run("spray", "uniformity", *cards, "--json")
-    rows = json.loads(result.output)
+    rows = json.loads(result.stdout)
+    assert "warning: the images differ in size (512 × 512 px, 256 × 256 px)" in result.stderr
+    assert "add --width-px 256" in result.stderr
     assert [r["source"] for r in rows] == ["robot_card.png", "person_card.png", "brick.png"]
     robot, person = rows[0], rows[1]
     assert (
@@ -53,6 +57,34 @@ def test_uniformity_table_and_json(examples):
     )
     assert options.exit_code == 0, options.output
     assert json.loads(options.output)[0]["threshold"] == 100
+
+
+def test_uniformity_at_one_width_with_csv_and_plot(tmp_path, examples):
+    from PIL import Image
+
+    robot = examples / "spray" / "robot_card.png"
+    card = np.asarray(Image.open(robot))
+    finer = tmp_path / "robot_x4.png"  # the same card seen by a camera with 4 × 4 more pixels
+    Image.fromarray(np.kron(card, np.ones((4, 4, 1), dtype=np.uint8))).save(finer)
+    table, figure = tmp_path / "out" / "u.csv", tmp_path / "out" / "u.png"
+    args = ["spray", "uniformity", str(robot), str(finer), "--width-px", "256"]
+    result = _run(*args, "--csv", str(table), "--plot", str(figure))
+    assert result.exit_code == 0, result.output
+    assert result.stderr == ""  # same working size: no warning
+    text = " ".join(result.stdout.split())
+    assert "every image resampled to 256 px across" in text and "256×256" in text
+    assert f"wrote {table}" in text and f"wrote {figure}" in text
+    frame = pd.read_csv(table)
+    assert list(frame["source"]) == [str(robot), str(finer)]
+    assert list(frame["input_cols"]) == [256, 1024] and list(frame["cols"]) == [256, 256]
+    assert frame["con"][0] == pytest.approx(frame["con"][1], rel=1e-12)  # the block means
+    rows = json.loads(_run(*args, "--json").stdout)
+    assert frame["asm"].tolist() == [r["asm"] for r in rows]
+    with Image.open(figure) as image:
+        assert image.size[1] > 2 * 3.0 * 100  # a row of panels per image
+    native = _run("spray", "uniformity", str(robot), str(finer), "--json")
+    con = [r["con"] for r in json.loads(native.stdout)]
+    assert con[1] < con[0] / 2 and "add --width-px 256" in native.stderr
 
 
 def test_uniformity_bad_image(tmp_path):
@@ -170,6 +202,30 @@ def test_follow_and_card(tmp_path, examples):
             "--angle must be a finite number of degrees",
         ),
         (["uniformity", "{tmp}/one.png"], "one.png: the image is 1 × 1 pixels"),
+        (
+            ["uniformity", "{examples}/spray/brick.png", "--width-px", "1"],
+            "width_px must be at least 2",
+        ),
+        (
+            ["uniformity", "{examples}/spray/brick.png", "--csv", "{tmp}/u.txt"],
+            "--csv file {tmp}/u.txt must end in .csv",
+        ),
+        (
+            ["uniformity", "{examples}/spray/brick.png", "--plot", "{tmp}/u.txt"],
+            "figure file {tmp}/u.txt must end in .png",
+        ),
+        (
+            ["uniformity", "{examples}/spray/brick.png", "--csv", "{tmp}/taken/u.csv"],
+            "folder {tmp}/taken is a file",
+        ),
+        (
+            ["uniformity", "{examples}/spray/brick.png", "--profile-axis", "diagonal"],
+            "unknown profile axis 'diagonal'",
+        ),
+        (
+            ["uniformity", *["{examples}/spray/brick.png"] * 25, "--plot", "{tmp}/u.png"],
+            "--plot draws at most 24 images, got 25",
+        ),
     ],
 )
 def test_bad_input_is_one_line_in_the_flag_unit(tmp_path, examples, args, message):

@@ -64,8 +64,45 @@ def uniformity(
         float | None,
         typer.Option(help="Grey level 0..255 at or below which a pixel is sprayed (default Otsu)."),
     ] = None,
+    width_px: Annotated[
+        int | None,
+        typer.Option(
+            "--width-px",
+            metavar="PX",
+            help="Resample every image to this many pixels across (area mean) before the "
+            "analysis, so photos from different cameras compare; default: each image as it is.",
+        ),
+    ] = None,
+    plot: Annotated[
+        Path | None,
+        typer.Option(
+            "--plot",
+            metavar="FIGURE.png",
+            help="Draw each image beside its grey-level profiles (cf. Fig. 9) into a figure.",
+        ),
+    ] = None,
+    profile_axis: Annotated[
+        str,
+        typer.Option(
+            "--profile-axis",
+            help="Profiles of --plot along the rows (horizontal) or down the columns (vertical).",
+        ),
+    ] = "horizontal",
+    csv_path: Annotated[
+        Path | None,
+        typer.Option(
+            "--csv",
+            metavar="TABLE.csv",
+            help="Write the figures, settings and working size of each image, one row per image.",
+        ),
+    ] = None,
 ) -> None:
     """GLCM ASM, IDM, CON, coverage (%) and column/row CV (%) of each image, one row per image.
+
+    The texture figures depend on the pixel size: crop the photos to the card and give
+    --width-px to analyse them all at the same width (e.g. that of the smallest photo). Every
+    figure is computed on the working image, whose size the table shows (px, columns × rows).
+    JPEG compression smooths flat areas and raises ASM and IDM: prefer PNG or TIFF photos.
 
     Examples:
 
@@ -73,15 +110,35 @@ def uniformity(
 
         agriplan spray uniformity examples/spray/person_card.png --distance 1 --distance 2
         --angle 0 --angle 90 --json
+
+        agriplan spray uniformity examples/spray/robot_card.png examples/spray/brick.png
+        --width-px 256 --plot out/spray/uniformity.png --csv out/spray/uniformity.csv
     """
+    import warnings
+
     from agriplan.errors import InvalidInputError
-    from agriplan.spray.uniformity import analyse_image_file
+    from agriplan.spray.uniformity import analyse_image_file, parse_profile_axis
+    from agriplan.viz._files import figure_path, make_folder
 
     distances = tuple(distance or [1])
     for a in angle or []:
         if not math.isfinite(a):
             raise InvalidInputError(f"--angle must be a finite number of degrees, got {a:g}")
     angles = tuple(math.radians(a) for a in (angle or [0.0]))
+    axis = parse_profile_axis(profile_axis)
+    if plot is not None:
+        from agriplan.viz.spray import MAX_UNIFORMITY_PANELS
+
+        if len(images) > MAX_UNIFORMITY_PANELS:
+            raise InvalidInputError(
+                f"--plot draws at most {MAX_UNIFORMITY_PANELS} images, got {len(images)}; "
+                "plot them in several runs"
+            )
+        plot = figure_path(plot)
+    if csv_path is not None:
+        if csv_path.suffix.lower() != ".csv":
+            raise InvalidInputError(f"--csv file {csv_path} must end in .csv: change the suffix")
+        make_folder(csv_path.parent, "folder")
     reports = [
         analyse_image_file(
             path,
@@ -90,9 +147,29 @@ def uniformity(
             angles_rad=angles,
             levels=levels,
             threshold=threshold,
+            width_px=width_px,
         )
         for path in images
     ]
+    sizes = sorted({(r.cols, r.rows) for r in reports}, reverse=True)
+    with _common.report_warnings():
+        if len(sizes) > 1:
+            listed = ", ".join(f"{c} × {r} px" for c, r in sizes)
+            warnings.warn(
+                f"the images differ in size ({listed}); ASM, IDM and CON depend on the pixel "
+                "size, so compare them at one width: add --width-px "
+                f"{min(c for c, _ in sizes)}",
+                stacklevel=1,
+            )
+    if csv_path is not None:
+        from dataclasses import replace
+
+        from agriplan.spray.uniformity import write_reports_csv
+
+        named = [replace(r, source=str(p)) for p, r in zip(images, reports, strict=True)]
+        write_reports_csv(named, csv_path)
+    if plot is not None:
+        _plot_uniformity(images, reports, plot, axis, channel, width_px)
     if as_json:
         typer.echo(
             json.dumps(
@@ -103,17 +180,24 @@ def uniformity(
     from rich import box
     from rich.table import Table
 
+    scale = (
+        "each image at its own size"
+        if width_px is None
+        else f"every image resampled to {width_px} px across"
+    )
     table = Table(
         title=f"Spray uniformity: GLCM d={list(distances)} px, angle={list(angle or [0.0])}°, "
-        f"{levels} levels; cov % = share at or below grey thr; CV of column / row means",
+        f"{levels} levels, {scale} (px = columns × rows analysed); cov % = share at or below "
+        "grey thr; CV of column / row means",
         box=box.SIMPLE_HEAD,
     )
     table.add_column("image", overflow="fold", min_width=16)
-    for name in ("ASM", "IDM", "CON", "cov %", "thr", "CVcol%", "CVrow%"):
+    for name in ("px", "ASM", "IDM", "CON", "cov %", "thr", "CVcol%", "CVrow%"):
         table.add_column(name, justify="right", no_wrap=True)
     for path, r in zip(images, reports, strict=True):
         table.add_row(
             path.name,
+            f"{r.cols}×{r.rows}",
             f"{r.asm:.5f}",
             f"{r.idm:.4f}",
             f"{r.con:.2f}",
@@ -123,6 +207,29 @@ def uniformity(
             _fmt(r.cv_rows_pct),
         )
     _common.console.print(table)
+    for written in (csv_path, plot):
+        if written is not None:
+            _common.console.print(f"wrote {written}")
+
+
+def _plot_uniformity(
+    images: list[Path],
+    reports: list[Any],
+    plot: Path,
+    axis: Any,
+    channel: str,
+    width_px: int | None,
+) -> None:
+    """The --plot figure: each image read again and brought to the working size of its report."""
+    from agriplan.spray.image import grey_channel, read_image
+    from agriplan.spray.uniformity import resample_to_width
+    from agriplan.viz.spray import plot_uniformity
+
+    cards = []
+    for path, report in zip(images, reports, strict=True):
+        grey = grey_channel(read_image(path), channel)
+        cards.append((report, grey if width_px is None else resample_to_width(grey, width_px)))
+    plot_uniformity(cards, plot, axis=axis)
 
 
 def _fmt(value: float) -> str:

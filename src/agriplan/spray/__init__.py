@@ -63,9 +63,11 @@ __all__ = [
     "read_canopy_csv",
     "read_image",
     "render_card",
+    "resample_to_width",
     "run_spray_experiment",
     "spray_card",
     "spray_units",
+    "write_reports_csv",
 ]
 
 _WHERE = {
@@ -99,6 +101,8 @@ _WHERE = {
     "analyse_image_file": "uniformity",
     "analyse_uniformity": "uniformity",
     "grey_profile": "uniformity",
+    "resample_to_width": "uniformity",
+    "write_reports_csv": "uniformity",
     "CardSettings": "experiment",
     "canopy_following": "experiment",
     "compare_operators": "experiment",

@@ -9,20 +9,30 @@ beside the numbers people read off spray cards:
 * the grey-level profile of the paper's Fig. 9 (:func:`grey_profile`).
 
 Dark means more deposit, as on the paper's white paper sprayed with black water.
+
+The texture features depend on the pixel size: the GLCM compares neighbouring pixels, so the same
+card photographed at 3000 px and at 600 px across gives different ASM, IDM and CON. To compare
+photos, crop them to the card and analyse them at one width (``width_px``): each image is first
+resampled by area averaging (:func:`resample_to_width`), as if taken by a coarser camera, and every
+figure of the report is computed on that working image. The report keeps both sizes.
 """
 
 from __future__ import annotations
 
+import csv
 import enum
+import math
+import os
+import uuid
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
 
 from agriplan._options import parse_option
-from agriplan.errors import InvalidImageError
+from agriplan.errors import InvalidImageError, InvalidInputError
 from agriplan.spray._checks import check_int, check_number
 from agriplan.spray.image import Channel, grey_channel, parse_channel, read_image
 from agriplan.spray.texture import PAPER_ANGLES_RAD, PAPER_DISTANCES_PX, PAPER_LEVELS, glcm_features
@@ -35,6 +45,8 @@ __all__ = [
     "analyse_uniformity",
     "grey_profile",
     "parse_profile_axis",
+    "resample_to_width",
+    "write_reports_csv",
 ]
 
 CONSTANT_IMAGE_THRESHOLD = 127.0
@@ -73,7 +85,17 @@ class UniformityReport:
     mean_grey, std_grey : float
         Mean and standard deviation of the grey levels.
     rows, cols : int
-        Image size, pixels.
+        Size of the working image every figure was computed on, pixels.
+    input_rows, input_cols : int
+        Size of the image as given, pixels (differs from ``rows, cols`` when resampled).
+    channel : str
+        Channel analysed.
+    levels : int
+        Grey levels of the GLCM.
+    distances_px : tuple of int
+        GLCM distances, pixels of the working image.
+    angles_deg : tuple of float
+        GLCM angles, degrees (0 = right, 90 = up).
     source : str
         File name or label.
     """
@@ -89,14 +111,50 @@ class UniformityReport:
     std_grey: float
     rows: int
     cols: int
+    input_rows: int
+    input_cols: int
+    channel: str
+    levels: int
+    distances_px: tuple[int, ...]
+    angles_deg: tuple[float, ...]
     source: str = ""
 
-    def as_dict(self) -> dict[str, float | int | str | None]:
-        """The report as a JSON-ready dict (``nan`` becomes ``None``)."""
-        out: dict[str, float | int | str | None] = {}
+    def as_dict(self) -> dict[str, float | int | str | list[float] | None]:
+        """The report as a JSON-ready dict (``nan`` becomes ``None``, tuples lists)."""
+        out: dict[str, float | int | str | list[float] | None] = {}
         for key, value in self.__dict__.items():
-            out[key] = None if isinstance(value, float) and not np.isfinite(value) else value
+            if isinstance(value, tuple):
+                out[key] = list(value)
+            else:
+                out[key] = None if isinstance(value, float) and not np.isfinite(value) else value
         return out
+
+
+def resample_to_width(grey: npt.ArrayLike, width_px: int) -> npt.NDArray[np.uint8]:
+    """Resample a 2-D 8-bit image to ``width_px`` columns, keeping its aspect ratio.
+
+    Each new pixel is the mean of the old pixels (and parts of pixels) it covers
+    (``skimage.transform.resize_local_mean``), as a camera with larger pixels would see it; the
+    means are rounded to whole grey levels. The height becomes ``round(rows · width_px / cols)``,
+    at least 1.
+
+    Examples
+    --------
+    >>> resample_to_width(np.array([[0, 10, 20, 30], [40, 50, 60, 70]], dtype=np.uint8), 2)
+    array([[25, 45]], dtype=uint8)
+    """
+    from skimage.transform import resize_local_mean
+
+    image = grey_channel(grey)
+    width = check_int(
+        "width_px", width_px, low=2, hint="the working image needs at least 2 pixels across"
+    )
+    rows, cols = image.shape
+    height = max(1, round(rows * width / cols))
+    if (height, width) == (rows, cols):
+        return image
+    means = resize_local_mean(image.astype(np.float64), (height, width))
+    return np.clip(np.rint(means), 0, 255).astype(np.uint8)
 
 
 def _cv_pct(means: npt.NDArray[np.float64]) -> float:
@@ -114,6 +172,7 @@ def analyse_uniformity(
     angles_rad: Sequence[float] = PAPER_ANGLES_RAD,
     levels: int = PAPER_LEVELS,
     threshold: float | None = None,
+    width_px: int | None = None,
     source: str = "",
 ) -> UniformityReport:
     """All uniformity figures of one 8-bit grey or RGB image.
@@ -128,6 +187,10 @@ def analyse_uniformity(
         GLCM settings (default the paper's: 1 px, 0 rad, 256 levels).
     threshold : float, optional
         Grey level at or below which a pixel counts as sprayed; default Otsu's threshold.
+    width_px : int, optional
+        Resample the image to this many columns first (:func:`resample_to_width`) and compute
+        every figure on the result; default: the image as given. Give the same width to compare
+        photos taken at different resolutions.
     source : str
         Label kept in the report.
 
@@ -144,10 +207,14 @@ def analyse_uniformity(
     """
     from skimage.filters import threshold_otsu
 
-    grey = grey_channel(image, channel)
+    chosen = parse_channel(channel)
+    given = grey_channel(image, chosen)
+    grey = given if width_px is None else resample_to_width(given, width_px)
     if min(grey.shape) < 2:
+        resampled = "" if grey is given else f" after resampling to {width_px} px wide"
         raise InvalidImageError(
-            f"the image is {grey.shape[0]} × {grey.shape[1]} pixels; texture needs at least 2 × 2"
+            f"the image is {grey.shape[1]} × {grey.shape[0]} pixels (wide × high){resampled}; "
+            "texture needs at least 2 × 2"
         )
     features = glcm_features(grey, distances_px=distances_px, angles_rad=angles_rad, levels=levels)
     if threshold is None:
@@ -171,6 +238,12 @@ def analyse_uniformity(
         std_grey=float(grey.std()),
         rows=int(grey.shape[0]),
         cols=int(grey.shape[1]),
+        input_rows=int(given.shape[0]),
+        input_cols=int(given.shape[1]),
+        channel=chosen.value,
+        levels=features.levels,
+        distances_px=features.distances_px,
+        angles_deg=tuple(round(math.degrees(a), 9) for a in features.angles_rad),
         source=source,
     )
 
@@ -183,6 +256,7 @@ def analyse_image_file(
     angles_rad: Sequence[float] = PAPER_ANGLES_RAD,
     levels: int = PAPER_LEVELS,
     threshold: float | None = None,
+    width_px: int | None = None,
 ) -> UniformityReport:
     """:func:`analyse_uniformity` of a PNG, JPEG or TIFF file (read with :func:`read_image`).
 
@@ -193,6 +267,8 @@ def analyse_image_file(
         message starts with the file name, so a batch of images says which one).
     """
     chosen = parse_channel(channel)  # a bad option is the caller's, not the file's
+    if width_px is not None:
+        check_int("width_px", width_px, low=2, hint="the working image needs at least 2 pixels")
     image = read_image(path)
     name = Path(path).name
     try:
@@ -203,10 +279,48 @@ def analyse_image_file(
             angles_rad=angles_rad,
             levels=levels,
             threshold=threshold,
+            width_px=width_px,
             source=name,
         )
     except InvalidImageError as err:
         raise InvalidImageError(f"{name}: {err}") from err
+
+
+def write_reports_csv(reports: Sequence[UniformityReport], path: str | os.PathLike[str]) -> Path:
+    """Write one CSV row per report, a column per figure (empty where ``nan``); return the path.
+
+    Lists (GLCM distances, angles) are written space-separated. The file is written beside
+    ``path`` and moved into place, so it appears whole or not at all.
+
+    Raises
+    ------
+    InvalidInputError
+        No reports, or the folder of ``path`` does not exist.
+    """
+    out = Path(path)
+    if not reports:
+        raise InvalidInputError("no uniformity reports to write; analyse at least one image")
+    if not out.parent.is_dir():
+        raise InvalidInputError(f"cannot write {out}: folder {out.parent} does not exist")
+    columns = [f.name for f in fields(UniformityReport)]
+    columns = ["source", *(c for c in columns if c != "source")]
+    tmp = out.with_name(f".{out.name}.{uuid.uuid4().hex}.tmp")
+    try:
+        with tmp.open("w", newline="", encoding="utf-8") as handle:
+            writer = csv.DictWriter(handle, fieldnames=columns)
+            writer.writeheader()
+            for report in reports:
+                row = report.as_dict()
+                writer.writerow(
+                    {
+                        k: " ".join(f"{x:g}" for x in v) if isinstance(v, list) else v
+                        for k, v in row.items()
+                    }
+                )
+        os.replace(tmp, out)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return out
 
 
 def grey_profile(

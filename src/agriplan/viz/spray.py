@@ -1,5 +1,7 @@
 """Figures of the spray experiments: Fig. 9 (grey-level profiles), Fig. 11 (canopy following).
 
+:func:`plot_uniformity` draws the Fig. 9 profile of each analysed photo beside the photo.
+
 Drawn on :class:`matplotlib.figure.Figure` objects, so no GUI backend is needed.
 """
 
@@ -14,9 +16,24 @@ import numpy.typing as npt
 from agriplan.errors import InvalidInputError
 from agriplan.spray.canopy import Canopy
 from agriplan.spray.follower import DEFAULT_TARGET_DISTANCE_M, FollowResult
+from agriplan.spray.uniformity import (
+    ProfileAxis,
+    UniformityReport,
+    grey_profile,
+    parse_profile_axis,
+)
 from agriplan.viz._files import save_figure
 
-__all__ = ["plot_cards", "plot_following", "plot_profiles"]
+__all__ = [
+    "MAX_UNIFORMITY_PANELS",
+    "plot_cards",
+    "plot_following",
+    "plot_profiles",
+    "plot_uniformity",
+]
+
+MAX_UNIFORMITY_PANELS = 24
+"""Most images :func:`plot_uniformity` draws into one figure."""
 
 
 def plot_profiles(
@@ -101,3 +118,78 @@ def plot_cards(cards: Sequence[tuple[str, npt.NDArray[np.uint8]]], path: str | P
         ax.set_title(label)
         ax.set_axis_off()
     return save_figure(fig, path, dpi=120)
+
+
+def plot_uniformity(
+    cards: Sequence[tuple[UniformityReport, npt.NDArray[np.uint8]]],
+    path: str | Path,
+    *,
+    axis: str | ProfileAxis = ProfileAxis.HORIZONTAL,
+) -> Path:
+    """One row per image: the working image and its grey-level profiles (cf. Fig. 9).
+
+    Parameters
+    ----------
+    cards : sequence of (report, grey image)
+        Each image's report and the 2-D working image the report was computed on.
+    path : str or pathlib.Path
+        Figure file (.png, .svg, .pdf or .jpg).
+    axis : ProfileAxis or str
+        ``"horizontal"``: profiles along the rows, one value per column; ``"vertical"``: down the
+        columns. The central line is drawn thin, the mean of all lines thick; the image marks
+        the central line.
+
+    Returns
+    -------
+    pathlib.Path
+        The file written.
+    """
+    from matplotlib.figure import Figure
+
+    if not cards:
+        raise InvalidInputError("plot_uniformity needs at least one image; pass the analysed cards")
+    if len(cards) > MAX_UNIFORMITY_PANELS:
+        raise InvalidInputError(
+            f"a uniformity figure shows at most {MAX_UNIFORMITY_PANELS} images, got {len(cards)}; "
+            "plot them in several runs"
+        )
+    direction = parse_profile_axis(axis)
+    fig = Figure(figsize=(10.0, 3.0 * len(cards)), layout="constrained")
+    for i, (report, image) in enumerate(cards):
+        grey = np.asarray(image)
+        if grey.shape != (report.rows, report.cols):
+            raise InvalidInputError(
+                f"image {i} is {grey.shape[1]} × {grey.shape[0]} px but its report was computed "
+                f"on {report.cols} × {report.rows} px; pass the working image"
+            )
+        shown = fig.add_subplot(len(cards), 3, 3 * i + 1)
+        shown.imshow(grey, cmap="gray", vmin=0, vmax=255, interpolation="antialiased")
+        centre = (grey.shape[0] if direction is ProfileAxis.HORIZONTAL else grey.shape[1]) // 2
+        line = shown.axhline if direction is ProfileAxis.HORIZONTAL else shown.axvline
+        line(centre, color="tab:red", lw=0.8, ls="--")
+        shown.set_title(report.source or f"image {i + 1}", fontsize=9)
+        shown.set_xticks([])
+        shown.set_yticks([])
+        ax = fig.add_subplot(len(cards), 3, (3 * i + 2, 3 * i + 3))
+        central = grey_profile(grey, axis=direction)
+        mean = grey.mean(axis=0 if direction is ProfileAxis.HORIZONTAL else 1)
+        ax.plot(np.arange(central.size), central, lw=0.6, color="0.55", label="central line")
+        ax.plot(np.arange(mean.size), mean, lw=1.6, color="tab:blue", label="mean of all lines")
+        ax.set_ylim(0, 255)
+        ax.set_xlim(0, max(1, central.size - 1))
+        along = "column" if direction is ProfileAxis.HORIZONTAL else "row"
+        ax.set_xlabel(f"{along} (pixel of the {report.cols} × {report.rows} px working image)")
+        ax.set_ylabel("grey level (0 = black)")
+        resampled = (
+            ""
+            if (report.rows, report.cols) == (report.input_rows, report.input_cols)
+            else f", resampled from {report.input_cols} × {report.input_rows} px"
+        )
+        ax.set_title(
+            f"ASM {report.asm:.5f}, IDM {report.idm:.4f}, CON {report.con:.2f}, "
+            f"coverage {report.coverage_pct:.1f} %{resampled}",
+            fontsize=9,
+        )
+        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.0, 1.0))
+    fig.suptitle("Spray uniformity: grey-level profiles (cf. Ogawa et al., Fig. 9)")
+    return save_figure(fig, path, dpi=110)
