@@ -11,9 +11,11 @@ echo "-- the paper's experiments (seed 1): robot vs person at 300 mm, 200 mm/s; 
 agriplan spray experiment --out "$out" --seed 1 --units 3 \
     --db "$out/records.gpkg" --product Topas --dose 0.25
 
-echo "-- uniformity of the bundled card images and of a real photograph (one row per image)"
+echo "-- uniformity of the bundled card images and of a real photograph (one row per image),"
+echo "   all at 256 px across (texture figures depend on the pixel size), with profiles and a table"
 agriplan spray uniformity examples/spray/robot_card.png examples/spray/person_card.png \
-    examples/spray/brick.png "$out/robot_card.png" "$out/person_card.png"
+    examples/spray/brick.png "$out/robot_card.png" "$out/person_card.png" --width-px 256 \
+    --plot "$out/uniformity.png" --csv "$out/uniformity.csv"
 
 echo "-- the same with several offsets (1 and 2 px; 0 and 90 degrees) as JSON"
 agriplan spray uniformity examples/spray/person_card.png --distance 1 --distance 2 \

@@ -34,7 +34,8 @@ echo "== residues on block 2019-a-3 for a harvest on 2025-09-10: MRL, safe date,
 agriplan records residue --db "$DB" --field 2019-a-3 --start 2025-01-01 --harvest 2025-09-10 \
   --products $EX/my_products.toml
 agriplan records residue --db "$DB" --field 2019-a-3 --start 2025-01-01 --at 2025-09-10 \
-  --ingredient boscalid --raster $OUT/boscalid_2025-09-10.tif --cell-m 1 > /dev/null
+  --ingredient boscalid --raster $OUT/boscalid_2025-09-10.tif --cell-m 1 \
+  --fields $EX/jojo_blocks.geojson > /dev/null
 agriplan records residue --db "$DB" --field 2019-a-3 --start 2025-01-01 --at 2025-09-10 \
   --ingredient boscalid --raster $OUT/boscalid_2025-09-10.geojson --cell-m 2 > /dev/null
 echo "wrote $OUT/boscalid_2025-09-10.tif and .geojson"
