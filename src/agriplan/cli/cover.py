@@ -260,6 +260,85 @@ def cover(
         con.print(f"  wrote {plot}")
 
 
+def cover_paper(
+    out: Annotated[
+        Path | None,
+        typer.Option("--out", metavar="DIR", help="Write each case's plan figure into DIR."),
+    ] = None,
+    as_json: Annotated[
+        bool, typer.Option("--json", help="Print the cases as one JSON list.")
+    ] = False,
+) -> None:
+    """The coverage seed's convex field (Taïx et al., Fig. 5): its claims beside our plans.
+
+    The seed gives no figures for it, only what its planner does: it covers the W-area and the
+    T-areas, the S-edge decides how many T-areas there are, harvest works them first and
+    ploughing last, and the cheaper of the Hamiltonian and geometric orders is kept. Each case
+    is planned as the seed plans it (T-areas at the track ends), 3 m implement, R 5 m.
+
+    Example: agriplan cover-paper --out out/cover-paper
+    """
+    from agriplan.coverage.paper import run_paper_cases
+
+    folder = _common.output_dir(out) if out is not None else None
+    results = run_paper_cases()
+    rows = []
+    for k, r in enumerate(results):
+        if folder is not None:
+            from agriplan.viz.coverage import plot_plan
+
+            plot_plan(r.plan, folder / f"case{k}.png", title=f"{r.case.name} (seed B, Fig. 5)")
+        rows.append(
+            {
+                "case": r.case.name,
+                "s_edge": r.case.edge,
+                "work": r.case.work.value,
+                "t_areas_seed": r.case.t_areas,
+                "t_areas": r.t_areas,
+                "coverage_ratio": r.coverage,
+                "coverage_bound": r.bound,
+                "overlap_share": r.overlap_share,
+                "turns": r.plan.metrics.turns,
+                "costs": r.costs,
+                "strategy": r.strategy,
+                "planning_time_s": r.seconds,
+                "claims": r.claims,
+            }
+        )
+    if as_json:
+        typer.echo(json.dumps(rows, ensure_ascii=False))
+        return
+    from rich.table import Table
+
+    table = Table(title="seed B's convex field: the seed's claims beside our plans")
+    for column in ("case", "T-areas seed / ours", "coverage % (bound)", "overlap %", "turns"):
+        table.add_column(column, justify="left" if column == "case" else "right")
+    table.add_column("Hamiltonian / geometric cost, kept", justify="right")
+    table.add_column("claims held", justify="right")
+    for row in rows:
+        costs = row["costs"]
+        hamiltonian = min(v for k, v in costs.items() if k not in ("geometric", "boustrophedon"))
+        held = row["claims"]
+        table.add_row(
+            str(row["case"]),
+            f"{row['t_areas_seed']} / {row['t_areas']}",
+            f"{100 * row['coverage_ratio']:.2f} ({100 * row['coverage_bound']:.2f})",
+            f"{100 * row['overlap_share']:.2f}",
+            str(row["turns"]),
+            f"{hamiltonian:.0f} / {costs.get('geometric', float('nan')):.0f}, {row['strategy']}",
+            f"{sum(held.values())} of {len(held)}",
+        )
+    con = _common.console
+    con.print(table)
+    for row in rows:
+        for claim, ok in row["claims"].items():
+            if not ok:
+                con.print(f"  [yellow]not borne out[/] ({row['case']}): {claim}")
+    if folder is not None:
+        con.print(f"  wrote {len(rows)} figures into {folder}")
+
+
 def register(app: typer.Typer) -> None:
-    """Add ``agriplan cover`` to the root app."""
+    """Add ``agriplan cover`` and ``agriplan cover-paper`` to the root app."""
     app.command("cover", no_args_is_help=True)(cover)
+    app.command("cover-paper")(cover_paper)
