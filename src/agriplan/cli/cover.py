@@ -282,13 +282,13 @@ def cover_paper(
 
     folder = _common.output_dir(out) if out is not None else None
     results = run_paper_cases()
-    rows = []
-    for k, r in enumerate(results):
-        if folder is not None:
-            from agriplan.viz.coverage import plot_plan
+    if folder is not None:
+        from agriplan.viz.coverage import plot_plan
 
+        for k, r in enumerate(results):
             plot_plan(r.plan, folder / f"case{k}.png", title=f"{r.case.name} (seed B, Fig. 5)")
-        rows.append(
+    if as_json:
+        rows = [
             {
                 "case": r.case.name,
                 "s_edge": r.case.edge,
@@ -304,8 +304,8 @@ def cover_paper(
                 "planning_time_s": r.seconds,
                 "claims": r.claims,
             }
-        )
-    if as_json:
+            for r in results
+        ]
         typer.echo(json.dumps(rows, ensure_ascii=False))
         return
     from rich.table import Table
@@ -315,27 +315,26 @@ def cover_paper(
         table.add_column(column, justify="left" if column == "case" else "right")
     table.add_column("Hamiltonian / geometric cost, kept", justify="right")
     table.add_column("claims held", justify="right")
-    for row in rows:
-        costs = row["costs"]
-        hamiltonian = min(v for k, v in costs.items() if k not in ("geometric", "boustrophedon"))
-        held = row["claims"]
+    for r in results:
+        hamiltonian = min(v for k, v in r.costs.items() if k not in ("geometric", "boustrophedon"))
+        geometric = r.costs.get("geometric", float("nan"))
         table.add_row(
-            str(row["case"]),
-            f"{row['t_areas_seed']} / {row['t_areas']}",
-            f"{100 * row['coverage_ratio']:.2f} ({100 * row['coverage_bound']:.2f})",
-            f"{100 * row['overlap_share']:.2f}",
-            str(row["turns"]),
-            f"{hamiltonian:.0f} / {costs.get('geometric', float('nan')):.0f}, {row['strategy']}",
-            f"{sum(held.values())} of {len(held)}",
+            r.case.name,
+            f"{r.case.t_areas} / {r.t_areas}",
+            f"{100 * r.coverage:.2f} ({100 * r.bound:.2f})",
+            f"{100 * r.overlap_share:.2f}",
+            str(r.plan.metrics.turns),
+            f"{hamiltonian:.0f} / {geometric:.0f}, {r.strategy}",
+            f"{sum(r.claims.values())} of {len(r.claims)}",
         )
     con = _common.console
     con.print(table)
-    for row in rows:
-        for claim, ok in row["claims"].items():
+    for r in results:
+        for claim, ok in r.claims.items():
             if not ok:
-                con.print(f"  [yellow]not borne out[/] ({row['case']}): {claim}")
+                con.print(f"  [yellow]not borne out[/] ({r.case.name}): {claim}")
     if folder is not None:
-        con.print(f"  wrote {len(rows)} figures into {folder}")
+        con.print(f"  wrote {len(results)} figures into {folder}")
 
 
 def register(app: typer.Typer) -> None:
