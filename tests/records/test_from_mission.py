@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import json
 from datetime import UTC, datetime, timedelta
 
 import pytest
@@ -15,7 +16,7 @@ from agriplan.mission.results import SegmentKind
 from agriplan.orchard import paper_layout, row_route
 from agriplan.orchard.paper import paper_costmap
 from agriplan.records import Source, default_catalog, open_store
-from agriplan.records.from_mission import mission_records
+from agriplan.records.from_mission import crop_from_properties, mission_records
 
 ROBOT = Machine(width_m=0.5, turn_radius_m=0.0, energy_wh_per_m=1.0, idle_power_w=0.0)
 START = datetime(2026, 6, 1, 7, 0, tzinfo=UTC)
@@ -111,6 +112,8 @@ def test_cli_writes_the_records_and_checks_the_product_first(tmp_path):
             "Topas",
             "--dose",
             "0.25",
+            "--crop",
+            "grapes",
             "--start",
             "2026-06-01T09:00:00+02:00",
         ],
@@ -119,3 +122,115 @@ def test_cli_writes_the_records_and_checks_the_product_first(tmp_path):
     with open_store(db) as store:
         got = store.query(source="mission")
     assert got and min(r.time for r in got) >= START
+    assert {r.crop for r in got} == {"grapes"}
+    assert "stored in local metres (no CRS)" in ok.stderr
+
+
+def test_a_layout_names_no_crop_so_db_needs_the_option(tmp_path):
+    db = tmp_path / "r.gpkg"
+    args = [
+        "orchard",
+        "simulate",
+        "--paper-map",
+        "--battery-wh",
+        "250",
+        "--out",
+        str(tmp_path / "o"),
+    ]
+    res = CliRunner().invoke(app, [*args, "--db", str(db), "--product", "Topas", "--dose", "0.25"])
+    assert res.exit_code == 1
+    assert res.stderr.strip().splitlines() == [
+        "error: --db needs the crop sprayed: the layout 'seed (C) map' names no crop; give "
+        "--crop, e.g. --crop grapes"
+    ]
+    assert not (tmp_path / "o").exists() and not db.exists()  # refused before the mission
+
+
+@pytest.mark.parametrize(
+    ("properties", "expected"),
+    [
+        ({"crop": "Vårbyg"}, ("Vårbyg", "crop")),
+        ({"Marknr": "7-0", "Afgroede": "Vårbyg"}, ("Vårbyg", "Afgroede")),
+        ({"GEWAS": "Grasland, blijvend"}, ("Grasland, blijvend", "GEWAS")),
+        ({"SNAR_BEZEICHNUNG": "WINTERWEICHWEIZEN"}, ("WINTERWEICHWEIZEN", "SNAR_BEZEICHNUNG")),
+        ({"crop": None, "gewas": "Mais"}, ("Mais", "gewas")),
+        ({"crop": "", "name": "x"}, None),
+        ({}, None),
+    ],
+)
+def test_crop_from_properties(properties, expected):
+    assert crop_from_properties(properties) == expected
+
+
+def _dk_field_and_route(tmp_path, properties):
+    """A lon/lat field in Denmark and a two-point route across it, in its planning metres."""
+    from pyproj import Transformer
+
+    from agriplan.geo import read_field
+
+    lon0, lat0, d = 11.80, 55.60, 0.0005
+    ring = [[lon0, lat0], [lon0 + d, lat0], [lon0 + d, lat0 + d], [lon0, lat0 + d], [lon0, lat0]]
+    field = tmp_path / "f.geojson"
+    field.write_text(
+        json.dumps(
+            {
+                "type": "FeatureCollection",
+                "features": [
+                    {"type": "Feature", "properties": properties,
+                     "geometry": {"type": "Polygon", "coordinates": [ring]}}
+                ],
+            }
+        )
+    )  # fmt: skip
+    planning = read_field(field).crs
+    to_plan = Transformer.from_crs("EPSG:4326", planning, always_xy=True)
+    route = tmp_path / "route.csv"
+    xy = [to_plan.transform(lon0 + f * d, lat0 + 0.5 * d) for f in (0.2, 0.8)]
+    route.write_text("x,y\n" + "".join(f"{x},{y}\n" for x, y in xy))
+    return field, route, planning
+
+
+def _spray_field(tmp_path, field, route, db, *extra):
+    return CliRunner().invoke(
+        app,
+        ["orchard", "simulate", "--route", str(route), "--field", str(field),
+         "--battery-wh", "500", "--out", str(tmp_path / "o"), "--db", str(db),
+         "--product", "Topas", "--dose", "0.25", *extra],
+    )  # fmt: skip
+
+
+def test_field_records_carry_the_fields_crop_and_say_their_crs(tmp_path):
+    field, route, planning = _dk_field_and_route(tmp_path, {"Afgroede": "Vårbyg"})
+    db = tmp_path / "r.gpkg"
+    res = _spray_field(tmp_path, field, route, db)
+    assert res.exit_code == 0, res.output
+    with open_store(db) as store:
+        got = store.query(source="mission")
+        assert store.crs.equals(planning)
+    assert got and {r.crop for r in got} == {"vårbyg"}
+    assert f"stored in {planning.to_authority()[0]}:{planning.to_authority()[1]}" in res.stderr
+    assert "warning" not in res.stderr
+    wrong = _spray_field(tmp_path, field, route, tmp_path / "w.gpkg", "--crop", "grapes")
+    with open_store(tmp_path / "w.gpkg") as store:
+        assert {r.crop for r in store.query()} == {"grapes"}  # the option wins
+    assert wrong.exit_code == 0
+
+
+def test_field_without_a_crop_needs_the_option(tmp_path):
+    field, route, _ = _dk_field_and_route(tmp_path, {"name": "north"})
+    res = _spray_field(tmp_path, field, route, tmp_path / "r.gpkg")
+    assert res.exit_code == 1
+    assert "has no crop property" in res.stderr and "give --crop" in res.stderr
+
+
+def test_records_put_into_a_foreign_crs_are_reported(tmp_path):
+    field, route, planning = _dk_field_and_route(tmp_path, {"crop": "Vårbyg"})
+    db = tmp_path / "uk.gpkg"
+    open_store(db, crs="EPSG:27700").close()  # a British store
+    res = _spray_field(tmp_path, field, route, db)
+    assert res.exit_code == 0, res.output
+    text = " ".join(res.stderr.split())
+    assert (
+        "stored in EPSG:27700" in text and f"the mission ran in EPSG:{planning.to_epsg()}" in text
+    )
+    assert "warning: the records lie at lon 11.80" in text and "outside the area of use" in text

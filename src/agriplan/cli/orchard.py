@@ -69,17 +69,28 @@ PaperOpt = Annotated[
 ]
 DockOpt = Annotated[
     str | None,
-    typer.Option("--dock", metavar="X,Y", help="Dock position, metres (planning CRS)."),
+    typer.Option(
+        "--dock",
+        metavar="X,Y",
+        help="Dock position in the --layout file's CRS (lon,lat degrees for a lon/lat file); "
+        "local metres for --rows and --paper-map.",
+    ),
 ]
 SimDockOpt = Annotated[
     str | None,
     typer.Option(
         "--dock",
         metavar="X,Y",
-        help="Dock position, metres (planning CRS); with --field in the field file's CRS "
-        "(lon,lat degrees for GeoJSON). Default: the layout's dock, or the route's first point.",
+        help="Dock position in the CRS of the --layout or --field file (lon,lat degrees for a "
+        "lon/lat file); local metres for --rows and --paper-map; with --route alone, the "
+        "route's metres. Default: the layout's dock, or the route's first point.",
     ),
 ]
+_REGION_CRS = (
+    "Coordinates in the CRS of the --layout or --field file (lon,lat degrees for a lon/lat "
+    "file) unless a GeoJSON declares its crs; local metres for --rows and --paper-map; with "
+    "--route alone, the route's metres."
+)
 SideOpt = Annotated[
     float | None,
     typer.Option(
@@ -120,7 +131,7 @@ def _layout(
     if layout is not None:
         from agriplan.orchard.files import read_layout
 
-        return read_layout(layout, dock_xy_m=dock_xy)
+        return read_layout(layout, dock_xy=dock_xy)
     if generated:
         missing = [
             f
@@ -174,6 +185,7 @@ def route_cmd(
         raise InvalidInputError(
             "no layout given: pass --paper-map, --layout FILE or --rows/--row-length/--row-spacing"
         )
+    _note_left_out(lay)
     route = row_route(lay, side_offset_m=side_offset, turn_offset_m=turn_offset)
     pts = [[_num(x), _num(y)] for x, y in route.points_m]
     if as_json:
@@ -266,8 +278,8 @@ def simulate_cmd(
         typer.Option(
             "--events",
             metavar="FILE",
-            help="Scheduled cost changes, JSON or GeoJSON: at_s (seconds), rect or polygon "
-            "(metres), set or add (cost).",
+            help="Scheduled cost changes, a JSON list or GeoJSON: at_s (seconds), rect, polygon "
+            "or a GeoJSON geometry, set or add (cost). " + _REGION_CRS,
         ),
     ] = None,
     terrain: Annotated[
@@ -275,8 +287,8 @@ def simulate_cmd(
         typer.Option(
             "--terrain",
             metavar="FILE",
-            help="Terrain cost regions known from the start (same format as --events, no at_s): "
-            "rect or polygon (metres), set or add (cost).",
+            help="Terrain cost regions known from the start (the format of --events, no at_s). "
+            + _REGION_CRS,
         ),
     ] = None,
     reserve: Annotated[
@@ -340,7 +352,14 @@ def simulate_cmd(
         float,
         typer.Option("--water-rate", metavar="L_PER_HA", help="Spray mix per hectare, L/ha."),
     ] = 200.0,
-    crop: Annotated[str, typer.Option("--crop", help="Crop, for --db records.")] = "grapes",
+    crop: Annotated[
+        str | None,
+        typer.Option(
+            "--crop",
+            help="Crop of the --db records, e.g. grapes (default: the --field's crop property: "
+            "crop, Afgroede, gewas or SNAR_BEZEICHNUNG; needed when there is none).",
+        ),
+    ] = None,
     start: Annotated[
         str | None,
         typer.Option(
@@ -371,12 +390,15 @@ def simulate_cmd(
     import matplotlib
 
     matplotlib.use("Agg")
+    from rich.markup import escape
     from rich.progress import Progress
 
+    from agriplan.geo.crs import crs_label
     from agriplan.grid import CostMap
     from agriplan.mission import (
         Battery,
         MissionConfig,
+        check_on_map,
         make_recharge,
         parse_policy,
         read_changes,
@@ -387,6 +409,7 @@ def simulate_cmd(
         write_events_json,
         write_metrics_json,
     )
+    from agriplan.mission.events import EventKind
     from agriplan.orchard.raster import layout_costmap
     from agriplan.orchard.route import row_route
     from agriplan.viz.mission import animate_mission, plot_battery, plot_mission
@@ -428,6 +451,9 @@ def simulate_cmd(
         if field_file is not None
         else None
     )
+    crop_name = _mission_crop(crop, field, lay) if db is not None else None
+    if lay is not None:
+        _note_left_out(lay)
     if route_file is not None:
         frame = field.crs if field is not None else (lay.crs if lay is not None else None)
         route = _read_route(route_file, frame)
@@ -440,8 +466,19 @@ def simulate_cmd(
         )
     else:
         route = row_route(lay, side_offset_m=side_offset, turn_offset_m=turn_offset)
-    out = _common.output_dir(out)
-    terrain_regions = read_regions(terrain) if terrain is not None else ()
+    if lay is not None:
+        source_crs, plan_crs, owner = lay.source_crs, lay.crs, "the layout file's CRS"
+    elif field is not None:
+        source_crs, plan_crs, owner = field.source_crs, field.crs, "the field file's CRS"
+    else:
+        source_crs, plan_crs, owner = None, route.crs, "the route's metres"
+    hint = _coordinates_hint(source_crs, plan_crs, owner)
+    terrain_regions = (
+        read_regions(terrain, source_crs=source_crs, to_crs=plan_crs) if terrain is not None else ()
+    )
+    changes = (
+        read_changes(events, source_crs=source_crs, to_crs=plan_crs) if events is not None else ()
+    )
     if lay is not None:
         infl = inflate if inflate is not None else machine.width_m / 2
         costmap = layout_costmap(lay, cs, inflate_m=infl, regions=terrain_regions)
@@ -455,20 +492,20 @@ def simulate_cmd(
         if dock is None:
             dock_xy = (float(route.points_m[0, 0]), float(route.points_m[0, 1]))
         elif field is not None:  # in the field file's CRS, as cover's --entry and --exit
-            from shapely.geometry import Point
-
-            p = field.from_source(Point(_common.parse_xy(dock, "--dock")))
-            dock_xy = (float(p.x), float(p.y))
+            dock_xy = _common.source_xy(field, *_common.parse_xy(dock, "--dock"), "--dock")
         else:
             dock_xy = _common.parse_xy(dock, "--dock")
+    check_on_map(costmap, terrain_regions, f"--terrain {terrain} region", hint)
+    check_on_map(costmap, [c.region for c in changes], f"--events {events} change", hint)
     config = MissionConfig(
         battery=Battery(battery_wh, reserve_fraction=reserve / 100.0),
         policy=pol,
         recharge=make_recharge(recharge, seconds=recharge_time, power_w=charge_power),
         seed=seed,
-        changes=read_changes(events) if events is not None else (),
+        changes=changes,
         sensor_range_m=sensor_range,
     )
+    out = _common.output_dir(out)
     # Only on a terminal: redirected stderr gets nothing but the error line, if any.
     quiet = not _common.err_console.is_terminal
     with Progress(transient=True, console=_common.err_console, disable=quiet) as bar:
@@ -481,13 +518,17 @@ def simulate_cmd(
             dock_xy_m=dock_xy,
             progress=lambda f: bar.update(task, completed=f),
         )
+    for e in result.events:
+        if e.kind is EventKind.CHANGE_AFTER_END:
+            _common.err_console.print(
+                f"[yellow]warning:[/] --events: {escape(e.detail)}", markup=True
+            )
     write_events_csv(result, out / "events.csv")
     write_events_json(result, out / "events.json")
     write_metrics_json(result, out / "metrics.json")
-    if db is not None and sprayed is not None:
+    if db is not None and sprayed is not None and crop_name is not None:
         name = field.name if field is not None else (lay.name if lay is not None else "route")
-        frame = field.crs if field is not None else (lay.crs if lay is not None else None)
-        ids = _record_mission(
+        ids, stored_in = _record_mission(
             result,
             costmap,
             db,
@@ -496,11 +537,20 @@ def simulate_cmd(
             water_rate,
             machine.width_m,
             start,
-            frame.to_string() if frame is not None else None,
+            plan_crs,
             name,
-            crop,
+            crop_name,
         )
-        _common.err_console.print(f"{len(ids)} application records appended to {db}")
+        _common.err_console.print(
+            f"{len(ids)} application records (crop {crop_name.lower()!r}) appended to {db}, "
+            "stored in "
+            f"{crs_label(stored_in)}"
+            + (
+                ""
+                if _same_crs(stored_in, plan_crs)
+                else f" (the mission ran in {crs_label(plan_crs)})"
+            )
+        )
     regions = [*terrain_regions, *(c.region for c in config.changes)]
     plot_mission(result, costmap, layout=lay, regions=regions, path=out / "mission.png")
     plot_battery(result, path=out / "battery.png")
@@ -529,6 +579,9 @@ def simulate_cmd(
         ("stranded", "yes" if m.stranded else "no"),
         ("completed", "yes" if m.completed else "no"),
     ]
+    if config.changes:
+        late = f"{m.changes_applied} / {m.changes_after_end}"
+        rows_out.insert(5, ("cost changes happened / after the end", late))
     for k, v in rows_out:
         table.add_row(k, str(v))
     _common.console.print(table)
@@ -625,11 +678,15 @@ def _record_mission(
     water_rate: float,
     width_m: float,
     start: str | None,
-    crs: str | None,
+    crs: CRS | None,
     field_id: str,
     crop: str,
-) -> list[int]:
-    """Append the mission's working stretches to the record store; return the new ids."""
+) -> tuple[list[int], CRS | None]:
+    """Append the mission's working stretches to the record store.
+
+    Returns the new ids and the CRS the store keeps them in; warns when the store's CRS is
+    another one whose area of use the records lie outside.
+    """
     from datetime import UTC, datetime, timedelta
 
     from agriplan.records import open_store
@@ -653,9 +710,88 @@ def _record_mission(
         width_m=width_m,
         water_rate_l_per_ha=water_rate,
         start=when,
-        crs=crs,
+        crs=crs.to_string() if crs is not None else None,
         field_id=field_id,
         crop=crop,
     )
     with open_store(db) as store:
-        return list(store.append(records))
+        ids = list(store.append(records))
+        stored_in = store.crs
+    if records and crs is not None and stored_in is not None and not _same_crs(stored_in, crs):
+        _warn_outside_area_of_use(records, crs, stored_in, db)
+    return ids, stored_in
+
+
+def _same_crs(a: CRS | None, b: CRS | None) -> bool:
+    return (a is None and b is None) or (a is not None and b is not None and a.equals(b))
+
+
+def _warn_outside_area_of_use(records: list[Any], crs: CRS, store_crs: CRS, db: Path) -> None:
+    """Warn when reprojected records fall outside the area the store's CRS is made for."""
+    import shapely
+
+    from agriplan.geo.crs import WGS84, crs_label, transform_geometry
+
+    area = store_crs.area_of_use
+    if area is None:
+        return
+    lonlat = transform_geometry(shapely.union_all([r.geometry for r in records]), crs, WGS84)
+    west, south, east, north = lonlat.bounds
+    if west >= area.west and east <= area.east and south >= area.south and north <= area.north:
+        return
+    _common.err_console.print(
+        f"[yellow]warning:[/] the records lie at lon {west:.4f}..{east:.4f}, lat "
+        f"{south:.4f}..{north:.4f}, outside the area of use of {db}'s "
+        f"{crs_label(store_crs)} (lon {area.west:g}..{area.east:g}, lat {area.south:g}.."
+        f"{area.north:g}): keep them in a store of their own region",
+        markup=True,
+    )
+
+
+def _mission_crop(crop: str | None, field: Any, layout: OrchardLayout | None) -> str:
+    """The crop of a mission's records: ``--crop``, else the field's crop property."""
+    from agriplan.records.from_mission import CROP_KEYS, crop_from_properties
+
+    if crop is not None:
+        if not crop.strip():
+            raise InvalidInputError("--crop must name a crop, e.g. --crop grapes")
+        return crop.strip()
+    if field is not None:
+        found = crop_from_properties(field.properties)
+        if found is not None:
+            return found[0]
+        what = f"the field {field.name!r} has no crop property ({', '.join(CROP_KEYS)})"
+    elif layout is not None:
+        what = f"the layout {layout.name!r} names no crop"
+    else:
+        what = "a route alone names no crop"
+    raise InvalidInputError(f"--db needs the crop sprayed: {what}; give --crop, e.g. --crop grapes")
+
+
+def _coordinates_hint(source: CRS | None, planning: CRS | None, owner: str) -> str:
+    """How --events and --terrain coordinates are read, for messages."""
+    from agriplan.geo.crs import crs_label
+
+    if source is not None:
+        unit = "lon,lat degrees, " if source.is_geographic else ""
+        return (
+            f"coordinates read in {crs_label(source)}, {unit}{owner}, unless a GeoJSON "
+            "declares its crs"
+        )
+    if planning is not None:
+        return f"coordinates read in {crs_label(planning)} metres, {owner}"
+    return "coordinates read in local metres"
+
+
+def _note_left_out(layout: OrchardLayout) -> None:
+    """Say which lines and points of a layout file were not taken as rows or trees."""
+    from collections import Counter
+
+    left = layout.properties.get("left_out") or []
+    if not left:
+        return
+    counts = ", ".join(f"{n} x {what}" for what, n in Counter(left).most_common())
+    _common.err_console.print(
+        f"note: {layout.name}: left out what is no row or tree/post: {counts}",
+        markup=False,
+    )

@@ -15,7 +15,13 @@ from agriplan.mission.recharge import (
     RechargeModel,
     make_recharge,
 )
-from agriplan.mission.regions import CostRegion, InvalidRegionError, cells_in, with_regions
+from agriplan.mission.regions import (
+    CostRegion,
+    InvalidRegionError,
+    cells_in,
+    check_on_map,
+    with_regions,
+)
 from agriplan.mission.results import (
     MissionMetrics,
     MissionResult,
@@ -60,6 +66,7 @@ __all__ = [
     "SegmentKind",
     "cells_in",
     "check_feasible",
+    "check_on_map",
     "make_recharge",
     "move_energy_wh",
     "parse_policy",

@@ -21,6 +21,7 @@ class EventKind(enum.StrEnum):
     RESUMED = "resumed"
     REPLANNED = "replanned"
     COST_CHANGE = "cost_change"
+    CHANGE_AFTER_END = "change_after_end"  # scheduled after the mission ended: never happened
     SKIPPED = "skipped"
     ABORTED = "aborted"
     STRANDED = "stranded"

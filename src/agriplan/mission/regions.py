@@ -19,7 +19,7 @@ from shapely.geometry.base import BaseGeometry
 from agriplan.errors import InvalidInputError
 from agriplan.grid import CostMap
 
-__all__ = ["CostRegion", "InvalidRegionError", "cells_in", "with_regions"]
+__all__ = ["CostRegion", "InvalidRegionError", "cells_in", "check_on_map", "with_regions"]
 
 
 class InvalidRegionError(InvalidInputError):
@@ -105,6 +105,43 @@ def cells_in(costmap: CostMap, geometry: BaseGeometry) -> npt.NDArray[np.int64]:
     else:
         mask = _touches(geometry, xs, ys, ox, oy, cs, 0.0)
     return np.column_stack([xs[mask], ys[mask]]).astype(np.int64)
+
+
+def check_on_map(
+    costmap: CostMap, regions: Sequence[CostRegion], what: str = "cost region", hint: str = ""
+) -> None:
+    """Check that every region covers at least one cell of the map.
+
+    Parameters
+    ----------
+    costmap : CostMap
+        The map, metres.
+    regions : sequence of CostRegion
+        The regions to check.
+    what : str
+        What the regions are, for the message (``"scheduled change"``).
+    hint : str
+        How the coordinates were read, appended to the message (``"read in EPSG:4326 ..."``).
+
+    Raises
+    ------
+    InvalidRegionError
+        A region lies wholly outside the map (or between cell centres of no cell); the message
+        gives its bounds and the map's, in metres.
+    """
+    ox, oy = (float(v) for v in costmap.origin_xy_m)
+    cs = float(costmap.cell_size_m)
+    h, w = costmap.cost.shape
+    for region in regions:
+        if len(cells_in(costmap, region.geometry)):
+            continue
+        gx0, gy0, gx1, gy1 = region.geometry.bounds
+        raise InvalidRegionError(
+            f"{what} {region.name!r} covers no cell of the map: it spans x {gx0:.2f}..{gx1:.2f}, "
+            f"y {gy0:.2f}..{gy1:.2f} m, the map x {ox:.2f}..{ox + w * cs:.2f}, "
+            f"y {oy:.2f}..{oy + h * cs:.2f} m{' (' + hint + ')' if hint else ''}; "
+            "give its coordinates inside the map"
+        )
 
 
 def with_regions(costmap: CostMap, regions: Sequence[CostRegion]) -> CostMap:

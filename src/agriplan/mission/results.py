@@ -82,6 +82,11 @@ class MissionMetrics:
         Returns to the dock on low battery.
     replans : int
         D* Lite repairs after a sensed cost change.
+    changes_applied : int
+        Scheduled cost changes that happened during the mission.
+    changes_after_end : int
+        Scheduled cost changes timed after the mission ended (they never happened; each has a
+        ``change_after_end`` event in the log).
     points_total, points_visited, points_skipped : int
         Route points: all, reached, left out because a change made them unreachable.
     planning_s_per_leg : tuple of float
@@ -115,6 +120,8 @@ class MissionMetrics:
     time_charging_s: float
     dock_trips: int
     replans: int
+    changes_applied: int
+    changes_after_end: int
     points_total: int
     points_visited: int
     points_skipped: int

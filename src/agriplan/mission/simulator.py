@@ -42,7 +42,7 @@ from agriplan.mission.battery import Battery
 from agriplan.mission.docking import DockingModel
 from agriplan.mission.events import Event, EventKind
 from agriplan.mission.recharge import FixedTimeRecharge, RechargeModel
-from agriplan.mission.regions import cells_in
+from agriplan.mission.regions import cells_in, check_on_map
 from agriplan.mission.results import MissionMetrics, MissionResult, PathSegment, SegmentKind
 from agriplan.mission.route import Route
 from agriplan.mission.schedule import ScheduledChange
@@ -145,7 +145,7 @@ def _cells_of(
     dock = costmap.world_to_cell(*dock_xy_m)
     if not costmap.passable(*dock):
         raise InfeasiblePlanError(
-            f"the dock ({dock_xy_m[0]:g}, {dock_xy_m[1]:g}) m lies "
+            f"the dock ({dock_xy_m[0]:.2f}, {dock_xy_m[1]:.2f}) m lies "
             f"{'outside the map' if not costmap.in_bounds(*dock) else 'on an impassable cell'}: "
             "move the dock onto open ground"
         )
@@ -155,7 +155,7 @@ def _cells_of(
         if not costmap.passable(*c):
             where = "outside the map" if not costmap.in_bounds(*c) else "on an impassable cell"
             raise InfeasiblePlanError(
-                f"route point {i} ({x:.6g}, {y:.6g}) m lies {where} (cell {c}): move it onto "
+                f"route point {i} ({x:.2f}, {y:.2f}) m lies {where} (cell {c}): move it onto "
                 "open ground or lower the row inflation"
             )
         targets.append(c)
@@ -204,7 +204,7 @@ def check_feasible(
             to = f"route point {i}" if i < len(targets) else "the dock"
             (ax, ay), (bx, by) = costmap.cell_to_world(*a), costmap.cell_to_world(*b)
             raise InfeasiblePlanError(
-                f"leg {i} from {what} ({ax:.6g}, {ay:.6g}) m to {to} ({bx:.6g}, {by:.6g}) m "
+                f"leg {i} from {what} ({ax:.2f}, {ay:.2f}) m to {to} ({bx:.2f}, {by:.2f}) m "
                 "cannot be driven: impassable cells separate them; move the point or clear the map"
             ) from None
     e_cost = _energy_per_cost(costmap, machine)
@@ -227,8 +227,8 @@ def check_feasible(
     if worst + allowance > battery.capacity_wh:
         x, y = costmap.cell_to_world(*worst_cell)
         raise InfeasiblePlanError(
-            f"the route passes ({x:.6g}, {y:.6g}) m, a round trip of {worst:.1f} Wh from the dock; "
-            f"a full battery of {battery.capacity_wh:g} Wh less the reserve and docking "
+            f"the route passes ({x:.2f}, {y:.2f}) m, a round trip of {worst:.1f} Wh from the dock; "
+            f"a full battery of {battery.capacity_wh:.1f} Wh less the reserve and docking "
             f"({allowance:.1f} Wh) cannot reach it and come back: use a battery of at least "
             f"{worst + allowance:.0f} Wh or move the dock closer"
         )
@@ -321,6 +321,7 @@ class _Sim:
         self.t_drive = self.t_dock = self.t_charge = 0.0
         self.used = self.charged = 0.0
         self.trips = self.replans = 0
+        self.applied = 0
         self.visited = self.skipped = 0
         self.plan_legs: list[float] = []
         self.plan_returns: list[float] = []
@@ -343,7 +344,7 @@ class _Sim:
     def _where(self, c: tuple[int, int]) -> str:
         """A cell as its centre in metres, for the event log's details."""
         x, y = self._xy(c)
-        return f"({x:.6g}, {y:.6g}) m"
+        return f"({x:.2f}, {y:.2f}) m"
 
     def _draw_signal(self) -> float:
         lo, hi = self.cfg.random_signal_fractions
@@ -399,12 +400,27 @@ class _Sim:
             keep = ~((cells[:, 0] == self.pos[0]) & (cells[:, 1] == self.pos[1]))
             keep &= ~((cells[:, 0] == self.dock[0]) & (cells[:, 1] == self.dock[1]))
             cells = cells[keep]
+            self.applied += 1
             if len(cells) == 0:
+                self.log(
+                    EventKind.COST_CHANGE,
+                    f"{ch.region.name}: 0 cells (it covers only the dock or the robot's cell)",
+                )
                 continue
             new = ch.region.apply(self.world, cells)
             self.world[cells[:, 1], cells[:, 0]] = new
             self.unseen.append((ch.region.name, cells, new))
             self.log(EventKind.COST_CHANGE, f"{ch.region.name}: {len(cells)} cells")
+
+    def log_late(self) -> None:
+        """Log the scheduled changes the mission ended before, so none vanishes unreported."""
+        self._happen()  # those due while the robot docked at the end still happen
+        for ch in self.pending:
+            self.log(
+                EventKind.CHANGE_AFTER_END,
+                f"{ch.region.name} at {ch.at_s:.1f} s never happened: the mission ended at "
+                f"{self.t:.1f} s",
+            )
 
     def _sense(self) -> bool:
         """Apply the unseen changes within range to the known map and planners."""
@@ -632,6 +648,7 @@ class _Sim:
         if not self.aborted:
             self.leg = n
             self.go_dock(SegmentKind.HOME)
+        self.log_late()
         self.log(EventKind.MISSION_END, "stranded" if self.stranded else "home")
 
 
@@ -669,6 +686,8 @@ def simulate_mission(
     ------
     InfeasiblePlanError
         Before the start, when the route cannot be finished on this map and battery.
+    InvalidRegionError
+        A scheduled change covers no cell of the map.
     """
     if not isinstance(costmap, CostMap):
         raise InvalidInputError(f"costmap must be a CostMap, got {type(costmap).__name__}")
@@ -680,12 +699,14 @@ def simulate_mission(
         raise InvalidInputError(f"config must be a MissionConfig, got {type(config).__name__}")
     if dock_xy_m is None:
         dock_xy_m = (float(route.points_m[0, 0]), float(route.points_m[0, 1]))
+    check_on_map(costmap, [c.region for c in config.changes], "scheduled change")
     check_feasible(costmap, route, machine, config.battery, dock_xy_m, docking=config.docking)
     dock, targets = _cells_of(costmap, route, dock_xy_m)
     sim = _Sim(costmap, route, machine, config, dock, targets)
     try:
         sim.run(progress)
     except _Stranded:
+        sim.log_late()
         sim.log(EventKind.MISSION_END, "stranded")
     m = MissionMetrics(
         distance_working_m=sim.dist[SegmentKind.WORK],
@@ -703,6 +724,8 @@ def simulate_mission(
         time_charging_s=sim.t_charge,
         dock_trips=sim.trips,
         replans=sim.replans,
+        changes_applied=sim.applied,
+        changes_after_end=len(sim.pending),
         points_total=len(targets),
         points_visited=sim.visited,
         points_skipped=sim.skipped,

@@ -22,12 +22,21 @@ from shapely.geometry.base import BaseGeometry
 
 from agriplan.errors import InvalidInputError
 
-__all__ = ["InvalidLayoutError", "OrchardLayout", "bounds_around", "generated_layout"]
+__all__ = [
+    "MAX_DOCK_DISTANCE_M",
+    "InvalidLayoutError",
+    "OrchardLayout",
+    "bounds_around",
+    "check_dock_near",
+    "generated_layout",
+]
 
 Bounds = tuple[float, float, float, float]
 
 DEFAULT_MARGIN_M = 4.0
 """Free ground kept around the rows when a layout's bounds are not given, metres."""
+MAX_DOCK_DISTANCE_M = 100.0
+"""How far beyond the rows' bounding box a dock may stand (the map grows to hold it), metres."""
 
 
 class InvalidLayoutError(InvalidInputError):
@@ -91,8 +100,9 @@ class OrchardLayout:
             )
         dx, dy = (float(v) for v in self.dock_xy_m)
         if not (xmin <= dx <= xmax and ymin <= dy <= ymax):
+            box = ", ".join(f"{v:.2f}" for v in (xmin, ymin, xmax, ymax))
             raise InvalidLayoutError(
-                f"the dock ({dx:g}, {dy:g}) lies outside the mapped area {self.bounds_m}: "
+                f"the dock ({dx:.2f}, {dy:.2f}) m lies outside the mapped area ({box}) m: "
                 "move the dock inside or widen the bounds"
             )
         if not (math.isfinite(self.row_half_width_m) and self.row_half_width_m >= 0):
@@ -210,6 +220,8 @@ def generated_layout(
     if dock_xy_m is None:
         dock = o - along * (margin_m / 2) - right * (margin_m / 2)
         dock_xy_m = (float(dock[0]), float(dock[1]))
+    else:
+        check_dock_near([*lines, *trees], dock_xy_m, "in the orchard's local metres")
     return OrchardLayout(
         rows=tuple(lines),
         dock_xy_m=(float(dock_xy_m[0]), float(dock_xy_m[1])),
@@ -224,3 +236,42 @@ def bounds_around(geometries: Sequence[BaseGeometry], margin_m: float) -> Bounds
     """The bounding box (xmin, ymin, xmax, ymax) of ``geometries`` grown by ``margin_m`` metres."""
     xmin, ymin, xmax, ymax = shapely.union_all(list(geometries)).bounds
     return (xmin - margin_m, ymin - margin_m, xmax + margin_m, ymax + margin_m)
+
+
+def check_dock_near(
+    geometries: Sequence[BaseGeometry],
+    dock_xy_m: Sequence[float],
+    frame: str,
+    given: str | None = None,
+) -> None:
+    """Check that a dock lies within :data:`MAX_DOCK_DISTANCE_M` of the rows' bounding box.
+
+    Parameters
+    ----------
+    geometries : sequence of shapely geometries
+        Rows and trees, metres.
+    dock_xy_m : sequence of float
+        The dock (x, y), metres, in the same frame.
+    frame : str
+        How the dock was to be given (``"in EPSG:4326 (lon,lat degrees), ..."``), for the
+        message.
+    given : str or None
+        The dock as the user wrote it, for the message (default: ``dock_xy_m``).
+
+    Raises
+    ------
+    InvalidLayoutError
+        The dock is not finite or lies farther away; the message says ``frame``.
+    """
+    dx, dy = (float(v) for v in dock_xy_m)
+    xmin, ymin, xmax, ymax = shapely.union_all(list(geometries)).bounds
+    if not (math.isfinite(dx) and math.isfinite(dy)):
+        raise InvalidLayoutError(f"the dock ({dx!r}, {dy!r}) must be finite numbers {frame}")
+    away = math.hypot(max(xmin - dx, 0.0, dx - xmax), max(ymin - dy, 0.0, dy - ymax))
+    if away > MAX_DOCK_DISTANCE_M:
+        shown = given if given is not None else f"({dx:.2f}, {dy:.2f}) m"
+        raise InvalidLayoutError(
+            f"the dock {shown} lies {away:.0f} m from the rows, outside the map "
+            f"(rows {xmin:.2f}..{xmax:.2f}, {ymin:.2f}..{ymax:.2f} m, and "
+            f"{MAX_DOCK_DISTANCE_M:.0f} m around them): give the dock {frame}"
+        )

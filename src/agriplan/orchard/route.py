@@ -22,12 +22,14 @@ import numpy.typing as npt
 from agriplan.mission.route import Route
 from agriplan.orchard.layout import InvalidLayoutError, OrchardLayout
 
-__all__ = ["DEFAULT_SIDE_OFFSET_M", "DEFAULT_TURN_OFFSET_M", "row_route"]
+__all__ = ["DEFAULT_SIDE_OFFSET_M", "DEFAULT_TURN_OFFSET_M", "MAX_ROW_SKEW_DEG", "row_route"]
 
 DEFAULT_SIDE_OFFSET_M = 1.0
 """Distance of a side pass from the row line, metres (the seed's one cell)."""
 DEFAULT_TURN_OFFSET_M = 1.0
 """How far beyond a row end the robot turns, metres (the seed's one cell)."""
+MAX_ROW_SKEW_DEG = 30.0
+"""How far a row's direction may differ from the rows' mean direction, degrees."""
 
 
 def row_route(
@@ -58,6 +60,12 @@ def row_route(
         Points in metres: the dock first, then two points per pass (start, end). Legs along a
         row are working; the first leg (from the dock) and the turns between passes are not.
 
+    Raises
+    ------
+    InvalidLayoutError
+        Bad offsets, a row more than :data:`MAX_ROW_SKEW_DEG` off the rows' mean direction (the
+        route needs near-parallel rows), or a route point outside the mapped area.
+
     Examples
     --------
     >>> from agriplan.orchard.paper import paper_layout
@@ -79,6 +87,7 @@ def row_route(
     if not (math.isfinite(turn_offset_m) and turn_offset_m >= 0):
         raise InvalidLayoutError(f"turn_offset_m must be >= 0 metres, got {turn_offset_m!r}")
     along = layout.row_direction
+    _check_parallel(layout, along)
     across = np.array([along[1], -along[0]])
     dock = np.asarray(layout.dock_xy_m, dtype=np.float64)
 
@@ -140,11 +149,31 @@ def row_route(
         inside = inside[:-2]
     if not inside.all():
         bad = pts[~inside][0]
+        box = ", ".join(f"{v:.2f}" for v in layout.bounds_m)
         raise InvalidLayoutError(
-            f"the route point ({bad[0]:.3g}, {bad[1]:.3g}) lies outside the mapped area "
-            f"{layout.bounds_m}: widen the bounds or reduce side/turn offsets"
+            f"the route point ({bad[0]:.2f}, {bad[1]:.2f}) m lies outside the mapped area "
+            f"({box}) m: widen the bounds or reduce side/turn offsets"
         )
     return Route(pts, np.asarray(working, dtype=bool), crs=layout.crs, name=f"{layout.name} rows")
+
+
+def _check_parallel(layout: OrchardLayout, along: npt.NDArray[np.float64]) -> None:
+    """Refuse a row that runs across the others: the route passes each row along its length."""
+    mean = math.degrees(math.atan2(along[1], along[0])) % 180.0
+    for i, row in enumerate(layout.rows):
+        xy = np.asarray(row.coords, dtype=np.float64)[:, :2]
+        d = xy[-1] - xy[0]
+        if not np.hypot(*d) > 0:
+            continue
+        angle = math.degrees(math.atan2(d[1], d[0])) % 180.0
+        skew = abs((angle - mean + 90.0) % 180.0 - 90.0)
+        if skew > MAX_ROW_SKEW_DEG:
+            raise InvalidLayoutError(
+                f"row {i} (from {xy[0, 0]:.2f}, {xy[0, 1]:.2f} m, {row.length:.1f} m long) runs at "
+                f"{angle:.0f} degrees while the rows run at {mean:.0f} degrees (counter-clockwise "
+                "from east): the row route needs near-parallel rows; remove that line from the "
+                "layout if it is no row (a drainage line, a path, a fence)"
+            )
 
 
 def _clean(pts: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:

@@ -7,15 +7,38 @@ when; with the product, the dose and the spray width, each stretch becomes an
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from datetime import datetime, timedelta
+from typing import Any
 
 import shapely
 
+from agriplan.geo.read import CROP_KEYS, property_key
 from agriplan.grid import CostMap
 from agriplan.mission.results import MissionResult, SegmentKind
 from agriplan.records.model import ApplicationRecord, Product, Source
 
-__all__ = ["mission_records"]
+__all__ = ["CROP_KEYS", "crop_from_properties", "mission_records"]
+
+
+def crop_from_properties(properties: Mapping[str, Any]) -> tuple[str, str] | None:
+    """The crop a field's properties name (:data:`agriplan.geo.read.CROP_KEYS`, any case),
+    with the property it came from; None without one.
+
+    Examples
+    --------
+    >>> crop_from_properties({"Marknr": "1-0", "Afgroede": "Vårbyg"})
+    ('Vårbyg', 'Afgroede')
+    >>> crop_from_properties({"crop": " "}) is None
+    True
+    """
+    cleaned = {
+        k: v
+        for k, v in properties.items()
+        if v is not None and str(v).strip().lower() not in ("", "nan", "none", "null")
+    }
+    key = property_key([cleaned], CROP_KEYS)
+    return (str(cleaned[key]).strip(), key) if key is not None else None
 
 
 def mission_records(

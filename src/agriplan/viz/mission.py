@@ -68,7 +68,7 @@ def plot_map(
     layout : OrchardLayout, optional
         Rows (lines) and trees (dots) drawn over the map.
     regions : sequence of CostRegion
-        Terrain or scheduled patches, drawn translucent.
+        Terrain or scheduled patches, drawn translucent and labelled by name (for a legend).
     """
     from matplotlib.colors import ListedColormap
 
@@ -101,14 +101,23 @@ def plot_map(
         if layout.trees:
             t = np.array([(p.x, p.y) for p in layout.trees])
             ax.plot(t[:, 0], t[:, 1], "o", color="#33691e", ms=2.5)
+    named: set[str] = set()
     for region in regions:
         geoms = getattr(region.geometry, "geoms", [region.geometry])
         for g in geoms:
             if g.geom_type == "Polygon":
                 xy = np.asarray(g.exterior.coords)
-                ax.fill(xy[:, 0], xy[:, 1], color="#8d6e63", alpha=0.3, lw=0)
+                label = None if region.name in named else region.name
+                named.add(region.name)
+                ax.fill(xy[:, 0], xy[:, 1], color="#8d6e63", alpha=0.3, lw=0, label=label)
     ax.set_aspect("equal")
     ax.ticklabel_format(useOffset=False, style="plain")
+    # Projected coordinates have six or seven digits: few ticks, slanted, so labels never touch.
+    from matplotlib.ticker import MaxNLocator
+
+    ax.xaxis.set_major_locator(MaxNLocator(nbins=5))
+    ax.yaxis.set_major_locator(MaxNLocator(nbins=6))
+    ax.tick_params(axis="x", labelrotation=30)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
 
