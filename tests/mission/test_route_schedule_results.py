@@ -58,6 +58,22 @@ def test_route_from_coverage_geojson(tmp_path):
     assert r.working.tolist() == [True, True, False, True]
 
 
+def test_route_from_a_written_plan_works_where_the_plan_works(tmp_path):
+    """A plan written by plan_to_geojson (tool_on a JSON boolean, absent on its headland and
+    track features) reads back with one working leg per vertex pair of its work segments."""
+    from shapely.geometry import box
+
+    from agriplan import Field, Machine, plan_coverage
+    from agriplan.coverage.export import plan_to_geojson
+
+    field = Field(box(500_000, 6_000_000, 500_120, 6_000_080), crs="EPSG:32632")
+    plan = plan_coverage(field, Machine(width_m=4.0, turn_radius_m=5.0))
+    route = route_from_geojson(plan_to_geojson(plan, tmp_path / "plan.geojson"))
+    legs = np.diff(route.points_m, axis=0)
+    worked = float(np.hypot(*legs[route.working].T).sum())
+    assert worked == pytest.approx(plan.metrics.working_length_m, rel=1e-6)
+
+
 def test_route_errors(tmp_path):
     with pytest.raises(InvalidRouteError, match="does not exist"):
         route_from_csv(tmp_path / "none.csv")

@@ -57,7 +57,7 @@ REGISTER_ID_KEYS = ("Marknr", "FS_KENNUNG", "GEO_ID", "parcel_id", "field_id")
 """Register identifiers ``id=`` matches in a file with none of :data:`ID_KEYS` (the Danish
 ``Marknr``, the Austrian ``FS_KENNUNG`` and ``GEO_ID``), whatever their case. They do not
 name the fields: a farm's field number repeats across farms."""
-CROP_KEYS = ("crop", "Afgroede", "SNAR_BEZEICHNUNG", "gewas")
+CROP_KEYS = ("crop", "crop_name", "Afgroede", "gewas", "SNAR_BEZEICHNUNG")
 """Properties that hold a parcel's crop in the registers read here, whatever their case."""
 
 

@@ -136,6 +136,16 @@ def route_from_csv(path: str | Path) -> Route:
     return Route(pts, flags, name=path.stem)
 
 
+def _is_on(value: object) -> bool:
+    """A ``tool_on`` value as read from a file: true, 1 (1.0) or "true"/"1"/"yes" is on."""
+    if isinstance(value, str):
+        return value.strip().lower() in ("true", "1", "1.0", "yes")
+    try:
+        return float(value) == 1.0  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return False
+
+
 def _segment_flags(seg: object) -> list[bool]:
     """Working flag per segment: ``tool_on`` if present, else ``type == "work"``, else True."""
     import pandas as pd
@@ -143,8 +153,8 @@ def _segment_flags(seg: object) -> list[bool]:
     df = pd.DataFrame(seg)
     n = len(df)
     if "tool_on" in df.columns:
-        raw = df["tool_on"].astype(str).str.strip().str.lower()
-        return raw.isin(("true", "1", "yes")).tolist()
+        # JSON booleans (read as bool, or as 1.0 / 0.0 where other features lack them) or text
+        return [_is_on(v) for v in df["tool_on"]]
     if "type" in df.columns:
         return (df["type"].astype(str).str.lower() == "work").tolist()
     return [True] * n
