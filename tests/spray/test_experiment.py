@@ -94,3 +94,21 @@ def test_bad_settings():
         CardSettings(view_m=2.0, unit=UnitArea(0, 0, 1.0, 1.0))
     with pytest.raises(InvalidInputError, match="seed must be at least 0"):
         compare_operators(seed=-1)
+
+
+def test_the_seeds_findings_hold_and_fail_when_the_operators_swap():
+    import dataclasses
+
+    from agriplan.spray.experiment import seed_findings
+
+    exp = run_spray_experiment(seed=1, units=1)
+    findings = seed_findings(exp)
+    assert len(findings) == 5 and all(f.holds for f in findings), findings
+    # the same cards with robot and person swapped: each uniformity finding fails
+    swapped = dataclasses.replace(exp, robot=exp.person, person=exp.robot)
+    assert [f.holds for f in seed_findings(swapped)[:3]] == [False, False, False]
+    # with the follower run at one speed only there is no speed finding to check
+    slow_only = dataclasses.replace(
+        exp, following=dataclasses.replace(exp.following, runs=exp.following.runs[:1])
+    )
+    assert [f.finding for f in seed_findings(slow_only)][3:] == ["readings per S/2 at 50 mm/s"]

@@ -375,7 +375,10 @@ def _tracking(run: FollowResult) -> dict[str, float]:
 
 
 def _experiment_payload(result: SprayExperiment, start: datetime) -> dict[str, Any]:
+    import dataclasses
     from datetime import timedelta
+
+    from agriplan.spray.experiment import seed_findings
 
     s = result.settings
     return {
@@ -394,6 +397,7 @@ def _experiment_payload(result: SprayExperiment, start: datetime) -> dict[str, A
             "idm_higher": result.robot.report.idm > result.person.report.idm,
             "con_lower": result.robot.report.con < result.person.report.con,
         },
+        "seed_findings": [dataclasses.asdict(f) for f in seed_findings(result)],
         "following": {
             "y_m": result.following.y_m,
             "runs": [_tracking(r) for r in result.following.runs],
@@ -498,6 +502,14 @@ def _print_experiment(result: SprayExperiment, out: Path, payload: dict[str, Any
         )
     _common.console.print(table)
     _print_tracking("Canopy following (error = distance - 300 mm)", payload["following"]["runs"])
+    findings = Table(
+        title="The seed's findings beside ours (its Table 2 values are not in its text)"
+    )
+    for name in ("finding", "seed", "ours", "holds"):
+        findings.add_column(name, justify="left" if name in ("finding", "ours") else "right")
+    for f in payload["seed_findings"]:
+        findings.add_row(f["finding"], f["seed"], f["ours"], "yes" if f["holds"] else "no")
+    _common.console.print(findings)
     units = sum(u.volume_l for u in result.units)
     _common.console.print(f"{len(result.units)} unit areas sprayed, {units:.3f} L in all")
     if "records" in payload:

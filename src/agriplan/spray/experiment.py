@@ -47,14 +47,17 @@ from agriplan.spray.uniformity import UniformityReport, analyse_uniformity, grey
 
 __all__ = [
     "EXPERIMENT_CANOPY",
+    "PAPER_READINGS_PER_STEP",
     "CardResult",
     "CardSettings",
     "FollowingExperiment",
+    "SeedFinding",
     "SprayExperiment",
     "UnitSpray",
     "canopy_following",
     "compare_operators",
     "run_spray_experiment",
+    "seed_findings",
     "spray_card",
     "spray_units",
 ]
@@ -388,3 +391,63 @@ def run_spray_experiment(
     following = canopy_following(canopy, speeds_mps=speeds_mps, seed=follow_seed)
     sprays = spray_units(units, s, seed=unit_seed)
     return SprayExperiment(robot, person, following, sprays, seed, s)
+
+
+@dataclass(frozen=True)
+class SeedFinding:
+    """One of the seed's findings (Ogawa et al., §4), the figure we measured, and whether it
+    holds. The seed's Table 2 values did not survive its text, so its findings are the
+    comparisons it states."""
+
+    finding: str
+    seed: str
+    ours: str
+    holds: bool
+
+
+PAPER_READINGS_PER_STEP = {0.05: 20, 0.10: 10, 0.20: 5}
+"""The seed's ultrasonic readings per S/2 at 50, 100 and 200 mm/s (60 ms sampling)."""
+
+
+def seed_findings(result: SprayExperiment) -> list[SeedFinding]:
+    """The seed's findings checked on ``result``: the robot's card more uniform than the
+    person's (ASM and IDM higher, CON lower), the readings per S/2 at its three speeds, and
+    the follower losing the canopy's abrupt shapes at 200 mm/s (its error growing with speed)."""
+    robot, person = result.robot.report, result.person.report
+    out = [
+        SeedFinding(
+            f"robot {name} {'higher' if higher else 'lower'} than the person's (Table 2)",
+            "robot > person" if higher else "robot < person",
+            f"{fmt.format(a)} vs {fmt.format(b)}",
+            (a > b) if higher else (a < b),
+        )
+        for name, a, b, higher, fmt in (
+            ("ASM", robot.asm, person.asm, True, "{:.5f}"),
+            ("IDM", robot.idm, person.idm, True, "{:.4f}"),
+            ("CON", robot.con, person.con, False, "{:.3f}"),
+        )
+    ]
+    runs = sorted(result.following.runs, key=lambda r: r.speed_mps)
+    seed_counts = [PAPER_READINGS_PER_STEP.get(round(r.speed_mps, 3)) for r in runs]
+    ours_counts = [r.samples_per_step for r in runs]
+    speeds = "/".join(f"{1000 * r.speed_mps:.0f}" for r in runs)
+    if None not in seed_counts:
+        out.append(
+            SeedFinding(
+                f"readings per S/2 at {speeds} mm/s",
+                "/".join(str(c) for c in seed_counts),
+                "/".join(str(c) for c in ours_counts),
+                seed_counts == ours_counts,
+            )
+        )
+    if len(runs) >= 2:
+        rms = [1000 * r.error.rms_m for r in runs]
+        out.append(
+            SeedFinding(
+                f"canopy followed less closely at {1000 * runs[-1].speed_mps:.0f} mm/s (Fig. 11)",
+                "misses abrupt large shapes at 200 mm/s",
+                "RMS error " + " / ".join(f"{v:.1f}" for v in rms) + f" mm at {speeds} mm/s",
+                rms[-1] > rms[0],
+            )
+        )
+    return out
