@@ -26,6 +26,9 @@ echo "-- parcel 11 again with a tractor that may reverse: headland corners worke
 agriplan cover "$FIELDS" --id 11 --width 3 --turn-radius 5 --reverse \
     --plot "$OUT/dk11_w3_reverse.png" --json
 
+echo "-- the seed's convex field, planned as the seed plans it: its claims beside our plans"
+agriplan cover-paper --out "$OUT/paper"
+
 echo "-- a field narrower than the implement: a clear error, exit code 1"
 if agriplan cover "$FIELDS" --id 3 --width 80 --turn-radius 5; then
     echo "expected an error" >&2
