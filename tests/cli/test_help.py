@@ -37,3 +37,25 @@ def test_every_option_has_help(path):
     for param in command.params:
         if param.param_type_name == "option" and param.name != "help":
             assert param.help, f"{' '.join(path)} {param.opts[0]} has no help text"
+
+
+@pytest.mark.parametrize(
+    ("args", "says"),
+    [
+        (["cover", "--bogus"], "No such option: --bogus (see agriplan cover -h)"),
+        (["spray", "experiment", "--out", "x", "--units", "0"], "Invalid value for '--units'"),
+        (["grid", "path", "a.map", "--start", "1,1", "--goal", "2,2", "-a", "bfs"], "'bfs'"),
+        (["nosuch"], "No such command 'nosuch'"),
+    ],
+)
+def test_usage_errors_are_one_line_exit_2(args, says):
+    res = runner.invoke(app, args)
+    assert res.exit_code == 2
+    lines = res.output.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ") and says in lines[0]
+
+
+def test_a_command_that_succeeds_exits_0_and_help_still_shows():
+    assert runner.invoke(app, ["version"]).exit_code == 0
+    res = runner.invoke(app, ["cover", "--help"])
+    assert res.exit_code == 0 and "Usage" in res.stdout

@@ -61,16 +61,45 @@ console = Console(width=None if sys.stdout.isatty() else PIPED_WIDTH)
 err_console = Console(stderr=True, highlight=False, soft_wrap=True)
 
 
+def _error_line(message: str) -> None:
+    """Print one red ``error:`` line on stderr (whitespace and line breaks folded)."""
+    err_console.print(f"[bold red]error:[/] {escape(' '.join(message.split()))}", markup=True)
+
+
 class AgriplanGroup(TyperGroup):
-    """Root command group: an AgriplanError becomes one red line on stderr and exit code 1."""
+    """Root command group: an AgriplanError becomes one red line on stderr and exit code 1; a
+    usage error (an unknown option, a value out of range) one line and exit code 2."""
 
     def invoke(self, ctx: Any) -> Any:
         try:
             return super().invoke(ctx)
         except AgriplanError as err:
-            message = " ".join(str(err).split())
-            err_console.print(f"[bold red]error:[/] {escape(message)}", markup=True)
+            _error_line(str(err))
             raise typer.Exit(1) from None
+
+    def main(
+        self,
+        args: Sequence[str] | None = None,
+        prog_name: str | None = None,
+        complete_var: str | None = None,
+        standalone_mode: bool = True,
+        windows_expand_args: bool = True,
+        **extra: Any,
+    ) -> Any:
+        run = (args, prog_name, complete_var, False, windows_expand_args)
+        if not standalone_mode:
+            return super().main(*run, **extra)
+        try:
+            code = super().main(*run, **extra)
+        except typer.TyperException as err:  # usage errors: unknown option, value out of range
+            ctx = getattr(err, "ctx", None)
+            where = f" (see {ctx.command_path} -h)" if ctx is not None else ""
+            _error_line(str(getattr(err, "format_message", err.__str__)()) + where)
+            sys.exit(int(getattr(err, "exit_code", 2)))
+        except typer.Abort:
+            _error_line("aborted")
+            sys.exit(1)
+        sys.exit(code if isinstance(code, int) else 0)
 
 
 def parse_floats(text: str, count: int, what: str) -> tuple[float, ...]:
