@@ -126,7 +126,7 @@ def _plan_one(
         rec["status"] = "failed"
         rec["error"] = f"{type(err).__name__}: {err}"
         return rec
-    from agriplan.coverage.bounds import coverage_bound
+    from agriplan.coverage.bounds import coverage_bound, layout_share
     from agriplan.coverage.check import check_plan
 
     problems = check_plan(field, machine, plan.segments).problems(field)
@@ -136,6 +136,7 @@ def _plan_one(
         error="returned unchecked: " + "; ".join(problems) if problems else "",
         coverage=m.coverage_ratio,
         bound=coverage_bound(field, machine).ratio,
+        layout=layout_share(plan),
         overlap=m.overlap_area_m2 / m.field_area_m2,
         nonworking=m.nonworking_length_m,
         outside=m.outside_area_m2,
@@ -249,12 +250,14 @@ def main() -> int:
     print(
         f"\nparcels below 99 % coverage: {len(below)} of {len(ok)} planned; on {len(capped)} of "
         f"them no plan can reach 99 % (bound: what the implement's width reaches inside the "
-        f"field, less the corner tips a forward-only machine cannot reach). The ten lowest:"
+        f"field, less the corner tips a forward-only machine cannot reach; layout: what the "
+        f"plan's own headlands and working areas cover). The ten lowest:"
     )
     for r in sorted(below, key=lambda r: float(r["coverage"]))[:10]:  # type: ignore[arg-type]
         print(
             f"  {r['name']:<28} {r['group']:<12} {100 * float(r['coverage']):6.2f} %  "  # type: ignore[arg-type]
-            f"(bound {100 * float(r['bound']):6.2f} %)  "  # type: ignore[arg-type]
+            f"(bound {100 * float(r['bound']):6.2f} %, "  # type: ignore[arg-type]
+            f"layout {100 * float(r['layout']):6.2f} %)  "  # type: ignore[arg-type]
             f"{r['cells']} cells  {float(r['time']):.2f} s"  # type: ignore[arg-type]
         )
     print("the five slowest:")

@@ -57,21 +57,11 @@ def longest_edge(f) -> int:
     return int(np.argmax(d))
 
 
-def layout_share(plan) -> float:
-    """Share of the field that the plan's own headland passes and W-area can work: what the
-    turns of radius R leave between nested headland passes at the corners is outside it."""
-    import shapely
-
-    parts = [h for cp in plan.cell_plans for h in (*cp.headlands, cp.working_area) if h is not None]
-    field = plan.field.workable
-    return float(shapely.union_all(parts).intersection(field).area / field.area)
-
-
 def run(
     fields, machine, repeats: int, end_overlap: float = 1.0, mop_up: bool | None = None
 ) -> dict[str, list[float]]:
     from agriplan.coverage import CoverageOptions, plan_coverage
-    from agriplan.coverage.bounds import coverage_bound
+    from agriplan.coverage.bounds import coverage_bound, layout_share
     from agriplan.errors import InfeasiblePlanError
 
     rows: dict[str, list[float]] = {"refused": []}

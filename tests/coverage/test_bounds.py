@@ -99,3 +99,22 @@ def test_no_plan_works_more_than_the_bound(w: float, h: float, skew: float, turn
     plan = plan_coverage(field, FWD)
     bound = coverage_bound(field, FWD)
     assert plan.metrics.coverage_ratio <= bound.ratio + 1e-3
+
+
+@pytest.mark.parametrize("passes", [2, 3])
+def test_layout_of_nested_rounded_passes_loses_the_tip_and_a_crescent_per_pass(passes) -> None:
+    """A rectangle's corners with k passes rounded on R: at each, the tip beyond the outer
+    pass, (R + w/2)^2 (1 - pi/4), and k - 1 crescents of 2Rw (1 - pi/4) between passes."""
+    from agriplan.coverage import CoverageOptions
+    from agriplan.coverage.bounds import layout_share
+
+    w, r = 3.0, 5.0
+    plan = plan_coverage(
+        Field(box(0, 0, 120, 80)), Machine(width_m=w, turn_radius_m=r),
+        CoverageOptions(headland_passes=passes, headland_all_around=True),
+    )  # fmt: skip
+    kappa = 1 - math.pi / 4
+    expected = 4 * kappa * ((r + w / 2) ** 2 + (passes - 1) * 2 * r * w)
+    lost = 9600 * (1 - layout_share(plan))
+    assert lost == pytest.approx(expected, rel=0.03)
+    assert plan.metrics.coverage_ratio <= layout_share(plan) + 1e-9

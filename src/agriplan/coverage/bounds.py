@@ -15,6 +15,11 @@ Two bounds, both independent of the planner:
   a route may start and end (the bound stays a bound; on digitised borders, whose corners are
   chains of short sides, it is a loose one).
 
+A third figure, :func:`layout_share`, belongs to a plan rather than to the field: the share
+its own headland passes and working areas can work. With rounded headland passes (a forward-only
+machine) each pass turns on its own arc of radius R at a convex corner, and the arcs of nested
+passes leave a crescent, 2Rw (cot(theta/2) - (pi - theta)/2), between them that neither works.
+
 Areas in square metres, planning CRS.
 """
 
@@ -28,11 +33,11 @@ import shapely
 from shapely.geometry import Point, Polygon
 from shapely.geometry.base import BaseGeometry
 
-from agriplan.coverage.types import checked_inputs
+from agriplan.coverage.types import CoveragePlan, checked_inputs
 from agriplan.geo.field import Field
 from agriplan.machine import Machine
 
-__all__ = ["CoverageBound", "corner_tips", "coverage_bound", "reachable_area"]
+__all__ = ["CoverageBound", "corner_tips", "coverage_bound", "layout_share", "reachable_area"]
 
 ROUTE_ENDS = 2
 """Tips a route may work all the same: where it starts and where it ends."""
@@ -145,3 +150,15 @@ def coverage_bound(field: Field, machine: Machine) -> CoverageBound:
         tips_m2=float(shapely.union_all(tips).area),
         bound_m2=float(opened.difference(unreachable).area),
     )
+
+
+def layout_share(plan: CoveragePlan) -> float:
+    """Share of the workable area that ``plan``'s own headlands (T-areas, passes' bands) and its
+    cells' working areas cover: what a route over that layout can work at most when its passes
+    are rounded (a plan that works corners square, reversing, can work more)."""
+    parts = [h for cp in plan.cell_plans for h in (*cp.headlands, cp.working_area) if h is not None]
+    parts += list(plan.headlands)
+    workable = plan.field.workable
+    if not parts or workable.area <= 0:
+        return 0.0
+    return float(shapely.union_all(parts).intersection(workable).area / workable.area)
