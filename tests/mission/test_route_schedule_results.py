@@ -74,6 +74,27 @@ def test_route_from_a_written_plan_works_where_the_plan_works(tmp_path):
     assert worked == pytest.approx(plan.metrics.working_length_m, rel=1e-6)
 
 
+def test_route_from_a_written_waypoint_csv_works_where_the_plan_works(tmp_path):
+    """The waypoint CSV of a plan on a lon/lat field: x, y in degrees, tool_on per point."""
+    from pyproj import CRS
+    from shapely.geometry import box
+
+    from agriplan import Field, Machine, plan_coverage
+    from agriplan.coverage.export import plan_to_csv
+
+    utm, wgs84 = CRS.from_epsg(32632), CRS.from_epsg(4326)
+    field = Field(box(500_000, 6_000_000, 500_120, 6_000_080), crs=utm, source_crs=wgs84)
+    plan = plan_coverage(field, Machine(width_m=4.0, turn_radius_m=5.0))
+    path = plan_to_csv(plan, tmp_path / "wp.csv", spacing_m=1.0)
+    route = route_from_csv(path, source_crs=wgs84, crs=utm)
+    legs = np.hypot(*np.diff(route.points_m, axis=0).T)
+    assert route.points_m[:, 0].min() == pytest.approx(500_000, abs=5.0)
+    # a leg that starts at a point with the tool on is worked (within one waypoint a segment)
+    assert legs[route.working].sum() == pytest.approx(plan.metrics.working_length_m, rel=0.02)
+    with pytest.raises(InvalidRouteError, match="lon/lat degrees"):
+        route_from_csv(path)
+
+
 def test_route_errors(tmp_path):
     with pytest.raises(InvalidRouteError, match="does not exist"):
         route_from_csv(tmp_path / "none.csv")

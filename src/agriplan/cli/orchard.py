@@ -222,13 +222,14 @@ def _open_map(route: Route, cell_size: float, margin: float = 5.0) -> CostMap:
     return CostMap(np.ones((h, w)), origin_xy_m=(float(xmin), float(ymin)), cell_size_m=cell_size)
 
 
-def _read_route(path: Path, crs: CRS | None) -> Route:
-    """A route from a CSV of x,y metres or a coverage plan's GeoJSON (projected to ``crs``)."""
+def _read_route(path: Path, crs: CRS | None, source_crs: CRS | None = None) -> Route:
+    """A route from a CSV of waypoints (x, y in ``source_crs``, the field file's, else metres
+    of the map) or a coverage plan's GeoJSON, projected to ``crs``."""
     from agriplan.mission import route_from_csv, route_from_geojson
 
     suffix = path.suffix.lower()
     if suffix == ".csv":
-        return route_from_csv(path)
+        return route_from_csv(path, source_crs=source_crs, crs=crs)
     if suffix in (".geojson", ".json"):
         return route_from_geojson(path, crs=crs)
     raise InvalidInputError(f"--route {path}: give a .csv of x,y or a coverage plan .geojson")
@@ -253,7 +254,10 @@ def simulate_cmd(
         typer.Option(
             "--route",
             metavar="FILE",
-            help="Drive this route instead: CSV of x,y (metres) or a coverage plan GeoJSON.",
+            help=(
+                "Drive this route instead: a coverage plan GeoJSON, or a CSV of x,y metres "
+                "(or the lon/lat waypoints cover --csv writes, with --field); tool_on is kept."
+            ),
         ),
     ] = None,
     field_file: Annotated[
@@ -456,7 +460,7 @@ def simulate_cmd(
         _note_left_out(lay)
     if route_file is not None:
         frame = field.crs if field is not None else (lay.crs if lay is not None else None)
-        route = _read_route(route_file, frame)
+        route = _read_route(route_file, frame, field.source_crs if field is not None else None)
         if route.crs is None and frame is not None:  # a CSV of x,y in the map's frame
             route = dataclasses.replace(route, crs=frame)
     elif lay is None:

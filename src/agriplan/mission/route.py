@@ -95,16 +95,22 @@ _X_NAMES = ("x", "x_m", "easting", "e")
 _Y_NAMES = ("y", "y_m", "northing", "n")
 
 
-def route_from_csv(path: str | Path) -> Route:
-    """Read waypoints from a CSV with columns ``x`` and ``y`` (metres), optional ``working``.
+def route_from_csv(
+    path: str | Path, *, source_crs: CRS | None = None, crs: CRS | None = None
+) -> Route:
+    """Read waypoints from a CSV with columns ``x`` and ``y``, optional ``working``/``tool_on``.
 
     Column names are matched case-insensitively (``x``/``easting``, ``y``/``northing``); a
-    ``working`` column (1/0, true/false) flags the leg that starts at that row.
+    ``working`` or ``tool_on`` column (1/0, true/false) flags the leg that starts at that row,
+    so the waypoints :func:`agriplan.coverage.export.plan_to_csv` writes drive as planned.
+    ``x, y`` are metres of the route's frame; lon/lat degrees (the waypoints of a plan on a
+    lon/lat field file) are projected from ``source_crs`` (that file's CRS) to ``crs``.
 
     Raises
     ------
     InvalidRouteError
-        The file is missing, has no x/y columns, or holds non-numbers.
+        The file is missing, has no x/y columns, holds non-numbers, or lon/lat degrees given
+        without the CRS to project them to.
     """
     import pandas as pd
 
@@ -128,12 +134,34 @@ def route_from_csv(path: str | Path) -> Route:
         raise InvalidRouteError(f"route file {path}: x and y must be numbers ({err})") from err
     if not np.isfinite(pts).all() or len(pts) == 0:
         raise InvalidRouteError(f"route file {path} has empty or non-numeric x/y values")
-    if "working" in cols:
-        raw = df[cols["working"]].astype(str).str.strip().str.lower()
-        flags = raw.isin(("1", "true", "yes", "y", "t")).to_numpy()[:-1]
+    flag_col = next((cols[n] for n in ("working", "tool_on") if n in cols), None)
+    if flag_col is not None:
+        flags = np.array([_is_on(v) for v in df[flag_col]], dtype=bool)[:-1]
     else:
         flags = np.ones(len(pts) - 1, dtype=bool)
+    if _looks_like_degrees(pts):
+        if source_crs is None or not source_crs.is_geographic or crs is None:
+            raise InvalidRouteError(
+                f"route file {path} holds lon/lat degrees, not metres: give the lon/lat field "
+                "it was planned on (--field) so they are projected, or write them in metres"
+            )
+        from pyproj import Transformer
+
+        t = Transformer.from_crs(source_crs, crs, always_xy=True)
+        pts = np.column_stack(t.transform(pts[:, 0], pts[:, 1]))
     return Route(pts, flags, name=path.stem)
+
+
+def _looks_like_degrees(pts: np.ndarray) -> bool:
+    """Whether x, y look like lon/lat degrees of a field (a span under a degree)."""
+    x, y = pts[:, 0], pts[:, 1]
+    inside = bool((np.abs(x) <= 180).all() and (np.abs(y) <= 90).all())
+    return (
+        inside
+        and float(np.ptp(x)) < 1.0
+        and float(np.ptp(y)) < 1.0
+        and float(np.abs(x).max()) > 1.0
+    )
 
 
 def _is_on(value: object) -> bool:
