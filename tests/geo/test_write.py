@@ -145,25 +145,33 @@ def test_overwrite_replaces_the_file(tmp_path: Path, examples: Path, ee_field) -
     assert len(read_fields(path)) == 1
 
 
-@pytest.mark.parametrize("suffix", ["geojson", "gpkg", "zip", "kml"])
+_WRITERS = {"wkt": "write_wkt", "csv": "write_csv", "gml": "write_gml"}
+
+
+@pytest.mark.parametrize("suffix", ["geojson", "gpkg", "zip", "kml", "shp", "wkt", "csv", "gml"])
 def test_a_failed_write_leaves_the_old_file(
     tmp_path: Path, examples: Path, ee_field, monkeypatch, suffix: str
 ) -> None:
     import pyogrio
 
+    from agriplan.geo import gml, text
+
     path = tmp_path / f"f.{suffix}"
     write_field(ee_field, path)
-    before = path.read_bytes()
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
 
-    def dies_midway(frame, target, **kwargs):
+    def dies_midway(items_or_frame, target, *args, **kwargs):
         Path(target).write_bytes(b"half a file")
         raise OSError("disk full")
 
-    monkeypatch.setattr(pyogrio, "write_dataframe", dies_midway)
+    if suffix in _WRITERS:
+        monkeypatch.setattr(gml if suffix == "gml" else text, _WRITERS[suffix], dies_midway)
+    else:
+        monkeypatch.setattr(pyogrio, "write_dataframe", dies_midway)
     with pytest.raises(FieldFileError, match="disk full"):
         write_fields(read_fields(examples / "fields" / "dk_parcels.geojson"), path)
-    assert path.read_bytes() == before
-    assert sorted(p.name for p in tmp_path.iterdir()) == [path.name]
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
+    assert read_field(path).crs == ee_field.crs
 
 
 @settings(

@@ -111,8 +111,7 @@ def _column(values: list[Any]) -> Any:
 
 
 def _write_gdal(items: list[Item], path: Path, fmt: FieldFormat, crs: CRS | None) -> None:
-    """Write through GDAL. Single-file formats are written beside ``path`` and moved over it
-    when complete, so a failed or interrupted write leaves the old file as it was."""
+    """Write through GDAL to ``path`` (a ``.zip`` Shapefile is zipped from a folder beside)."""
     import geopandas as gpd
     import pyogrio
 
@@ -121,40 +120,26 @@ def _write_gdal(items: list[Item], path: Path, fmt: FieldFormat, crs: CRS | None
         keys.extend(k for k in props if k not in keys)
     data = {k: _column([_plain(p.get(k)) for _, p in items]) for k in keys}
     frame = gpd.GeoDataFrame(data, geometry=[g for g, _ in items], crs=crs)
-    sidecars = fmt is FieldFormat.SHAPEFILE and path.suffix.lower() == ".shp"
-    zipped = fmt is FieldFormat.SHAPEFILE and not sidecars
     layer = path.name.split(".")[0] or "fields"
-    tmp: str | None = None
+    zipped = fmt is FieldFormat.SHAPEFILE and path.suffix.lower() != ".shp"
+    target = path.parent / "shp" / f"{layer}.shp" if zipped else path
+    target.parent.mkdir(exist_ok=True)
     try:
-        tmp = tempfile.mkdtemp(prefix=".agriplan-", dir=None if sidecars else path.parent)
-        target = path
-        if zipped:
-            target = Path(tmp) / f"{layer or 'field'}.shp"
-        elif not sidecars:
-            target = Path(tmp) / path.name
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
             warnings.filterwarnings("ignore", message="'crs' was not provided")
             pyogrio.write_dataframe(frame, target, driver=_GDAL_DRIVERS[fmt], layer=layer)
-        if zipped:
-            written = Path(tmp) / path.name
-            with zipfile.ZipFile(written, "w", zipfile.ZIP_DEFLATED) as archive:
-                for member in sorted(Path(tmp).iterdir()):
-                    if member != written:
-                        archive.write(member, member.name)
-            os.replace(written, path)
-        elif not sidecars:
-            os.replace(target, path)
-    except (pyogrio.errors.DataSourceError, pyogrio.errors.DataLayerError, OSError) as err:
-        raise FieldFileError(
-            f"cannot write {path} ({err}): check the folder exists and is writable"
-        ) from err
-    finally:
-        if tmp is not None:
-            shutil.rmtree(tmp, ignore_errors=True)
+    except (pyogrio.errors.DataSourceError, pyogrio.errors.DataLayerError) as err:
+        raise FieldFileError(f"cannot write {path.name} ({err})") from err
+    if zipped:
+        with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as archive:
+            for member in sorted(target.parent.iterdir()):
+                archive.write(member, member.name)
 
 
 def _write_items(items: list[Item], path: Path, crs: CRS | None) -> None:
+    """Write ``items`` to ``path``: into a folder beside it first, then moved over it, so a
+    failed or interrupted write leaves the old file (or Shapefile with its sidecars) whole."""
     from agriplan.geo.agopengps import write_agopengps
     from agriplan.geo.gml import write_gml
     from agriplan.geo.text import write_csv, write_wkt
@@ -163,20 +148,37 @@ def _write_items(items: list[Item], path: Path, crs: CRS | None) -> None:
     if not path.parent.exists():
         raise FieldFileError(f"cannot write {path}: folder {path.parent} does not exist")
     items = [(shapely.force_2d(g), p) for g, p in items if g is not None]
-    if fmt in _GDAL_DRIVERS:
-        if fmt is FieldFormat.SHAPEFILE and path.suffix.lower() == ".shp":
-            _remove(path, fmt)
-        _write_gdal(items, path, fmt, crs)
-        return
-    _remove(path, fmt)
-    if fmt is FieldFormat.WKT:
-        write_wkt(items, path, crs)
-    elif fmt is FieldFormat.CSV:
-        write_csv(items, path, crs)
-    elif fmt is FieldFormat.GML:
-        write_gml(items, path, crs)
-    else:
+    if fmt is FieldFormat.AGOPENGPS:
+        _remove(path, fmt)
         write_agopengps(items, path, crs)
+        return
+    tmp: str | None = None
+    try:
+        tmp = tempfile.mkdtemp(prefix=".agriplan-", dir=path.parent)
+        staged = Path(tmp) / path.name
+        if fmt in _GDAL_DRIVERS:
+            _write_gdal(items, staged, fmt, crs)
+        elif fmt is FieldFormat.WKT:
+            write_wkt(items, staged, crs)
+        elif fmt is FieldFormat.CSV:
+            write_csv(items, staged, crs)
+        else:
+            write_gml(items, staged, crs)
+        if fmt is FieldFormat.SHAPEFILE and path.suffix.lower() == ".shp":
+            _remove(path, fmt)  # the old sidecars go only once the new ones are whole
+        prj = f"{path.name}.prj"  # beside WKT and CSV: a stale one would name a wrong CRS
+        if fmt in (FieldFormat.WKT, FieldFormat.CSV) and not (Path(tmp) / prj).exists():
+            (path.parent / prj).unlink(missing_ok=True)
+        for member in Path(tmp).iterdir():
+            if member.is_file():
+                os.replace(member, path.parent / member.name)
+    except OSError as err:
+        raise FieldFileError(
+            f"cannot write {path} ({err}): check the folder is writable and has space"
+        ) from err
+    finally:
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
 
 
 def _target_crs(path: Path, crs: CRS | None, explicit: bool) -> CRS | None:
