@@ -123,11 +123,11 @@ def _cell(value: object) -> str:
 def _print_table(file: Path, summaries: list[tuple[int, FieldSummary]], total: int) -> None:
     from rich.table import Table
 
-    from agriplan.geo.read import CROP_KEYS, ID_KEYS, REGISTER_ID_KEYS, property_key
+    from agriplan.geo.read import CROP_KEYS, id_property, property_key
 
     rows = [s for _, s in summaries]
     props = [s.properties for s in rows]
-    key = property_key(props, ("src_index", *ID_KEYS[:1], *REGISTER_ID_KEYS))
+    key = id_property(props)  # the property --id matches
     crop_key = property_key(props, CROP_KEYS)
     shown = f"{len(rows)} of {total}" if len(rows) != total else f"{total}"
     table = Table(

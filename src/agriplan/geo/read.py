@@ -41,6 +41,7 @@ __all__ = [
     "LOCAL_CRS_NAMES",
     "REGISTER_ID_KEYS",
     "FieldSelectionError",
+    "id_property",
     "property_key",
     "read_field",
     "read_fields",
@@ -211,12 +212,16 @@ def property_key(properties: Iterable[Mapping[str, Any]], keys: tuple[str, ...])
     return None
 
 
+def id_property(properties: Iterable[Mapping[str, Any]]) -> str | None:
+    """The property ``id=`` matches in fields with these ``properties``: the first of
+    :data:`ID_KEYS` they have, else a register identifier (:data:`REGISTER_ID_KEYS`)."""
+    properties = list(properties)
+    key = _id_key([Record(None, dict(p)) for p in properties])
+    return key if key is not None else property_key(properties, REGISTER_ID_KEYS)
+
+
 def _selection_key(fields: list[Field]) -> str | None:
-    """What ``id=`` matches: the first of :data:`ID_KEYS`, else a register identifier."""
-    key = _id_key([Record(None, f.properties) for f in fields])
-    return (
-        key if key is not None else property_key((f.properties for f in fields), REGISTER_ID_KEYS)
-    )
+    return id_property(f.properties for f in fields)
 
 
 def _text(value: Any) -> str:
