@@ -59,3 +59,9 @@ def test_a_command_that_succeeds_exits_0_and_help_still_shows():
     assert runner.invoke(app, ["version"]).exit_code == 0
     res = runner.invoke(app, ["cover", "--help"])
     assert res.exit_code == 0 and "Usage" in res.stdout
+
+
+@pytest.mark.parametrize("args", [[], ["cover"], ["orchard"]])
+def test_no_arguments_show_the_help_without_an_error_line(args):
+    res = runner.invoke(app, args)
+    assert "Usage" in res.output and "error:" not in res.output

@@ -328,3 +328,23 @@ def test_cover_no_mop_up_leaves_the_gaps(tmp_path) -> None:
     a, b = json.loads(mopped.stdout), json.loads(bare.stdout)
     assert a["coverage_ratio"] > b["coverage_ratio"] + 0.003
     assert a["mop_up_passes"] > 0 and b["mop_up_passes"] == 0
+
+
+def test_cover_makes_the_output_folders_or_says_why_before_planning(
+    field_file, tmp_path, monkeypatch
+) -> None:
+    from agriplan import coverage
+
+    args = ["cover", str(field_file), "--width", "3", "--turn-radius", "5"]
+    out = tmp_path / "new" / "plan.geojson"
+    res = runner.invoke(app, [*args, "-o", str(out), "--csv", str(tmp_path / "wp" / "w.csv")])
+    assert res.exit_code == 0, res.output
+    assert out.exists() and (tmp_path / "wp" / "w.csv").exists()
+
+    def no_planning(*a, **k):
+        raise AssertionError("planned before the output folders were checked")
+
+    monkeypatch.setattr(coverage, "plan_coverage", no_planning)
+    (tmp_path / "a_file").write_text("")
+    res = runner.invoke(app, [*args, "--csv", str(tmp_path / "a_file" / "w.csv")])
+    assert res.exit_code == 1 and len(res.output.strip().splitlines()) == 1

@@ -94,7 +94,9 @@ class AgriplanGroup(TyperGroup):
         except typer.TyperException as err:  # usage errors: unknown option, value out of range
             ctx = getattr(err, "ctx", None)
             where = f" (see {ctx.command_path} -h)" if ctx is not None else ""
-            _error_line(str(getattr(err, "format_message", err.__str__)()) + where)
+            message = str(getattr(err, "format_message", err.__str__)())
+            if message.strip():  # empty where the help was shown instead (no arguments given)
+                _error_line(message + where)
             sys.exit(int(getattr(err, "exit_code", 2)))
         except typer.Abort:
             _error_line("aborted")
@@ -156,17 +158,21 @@ def source_xy(field: Field, x: float, y: float, what: str) -> tuple[float, float
 
 
 def output_file(path: Path | None, suffixes: tuple[str, ...], flag: str) -> Path | None:
-    """Check an output file's suffix before any work is done (None passes).
+    """Check an output file's suffix and create its folder before any work is done (None
+    passes), as figure files are.
 
     Raises
     ------
     InvalidInputError
-        The suffix is not one of ``suffixes``.
+        The suffix is not one of ``suffixes``, or the folder cannot be made.
     """
-    if path is not None and path.suffix.lower() not in suffixes:
+    if path is None:
+        return None
+    if path.suffix.lower() not in suffixes:
         raise InvalidInputError(
             f"{flag} {path} must end in {' or '.join(suffixes)}: change the file name"
         )
+    output_dir(path.parent, flag)
     return path
 
 

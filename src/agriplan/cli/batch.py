@@ -94,8 +94,6 @@ def cover_all(
         raise InvalidInputError(
             f"no parcel of {field_file} has at least {min_area} ha: lower --min-area"
         )
-    if output is not None:
-        _common.output_dir(output.parent, "-o")
     with Progress(console=_common.err_console, transient=True) as progress:
         task = progress.add_task("planning", total=sum(f.area_ha >= min_area for _, f in chosen))
         rows = plan_many(
