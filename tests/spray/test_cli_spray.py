@@ -251,3 +251,16 @@ def test_help_examples_run_as_pasted(examples, monkeypatch):
         "--distance", "2", "--angle", "0", "--angle", "90", "--json",
     )  # fmt: skip
     assert uniformity.exit_code == 0, uniformity.output
+
+
+def test_uniformity_at_one_width_does_not_warn_of_other_heights(tmp_path, examples):
+    from PIL import Image
+
+    card = np.asarray(Image.open(examples / "spray" / "robot_card.png"))
+    wide, tall = tmp_path / "wide.png", tmp_path / "tall.png"
+    Image.fromarray(card[:128]).save(wide)  # 256 x 128 and 128 x 256 px: other shapes
+    Image.fromarray(card[:, :128]).save(tall)
+    assert "differ in size" in _run("spray", "uniformity", str(wide), str(tall)).stderr
+    result = _run("spray", "uniformity", str(wide), str(tall), "--width-px", "128")
+    assert result.exit_code == 0, result.output
+    assert result.stderr == ""

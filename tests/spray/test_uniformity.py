@@ -134,6 +134,14 @@ def test_resampling_to_a_sliver_is_refused():
         analyse_uniformity(np.zeros((2, 100), dtype=np.uint8), width_px=10)
 
 
+def test_resampling_up_is_refused():
+    from agriplan.errors import InvalidInputError
+
+    with pytest.raises(InvalidInputError, match="wider than the 300 px image"):
+        resample_to_width(np.zeros((200, 300), dtype=np.uint8), 5000)
+    assert resample_to_width(np.zeros((200, 300), dtype=np.uint8), 300).shape == (200, 300)
+
+
 def test_reports_csv_round_trip_and_atomic_write(tmp_path, examples, monkeypatch):
     brick = analyse_image_file(examples / "spray" / "brick.png", width_px=128)
     blank = analyse_uniformity(np.full((4, 4), 255, dtype=np.uint8), source="blank")

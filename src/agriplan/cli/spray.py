@@ -153,7 +153,7 @@ def uniformity(
     ]
     sizes = sorted({(r.cols, r.rows) for r in reports}, reverse=True)
     with _common.report_warnings():
-        if len(sizes) > 1:
+        if len({c for c, _ in sizes}) > 1:  # at one width the pixel size is the same
             listed = ", ".join(f"{c} × {r} px" for c, r in sizes)
             warnings.warn(
                 f"the images differ in size ({listed}); ASM, IDM and CON depend on the pixel "

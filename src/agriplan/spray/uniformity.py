@@ -136,7 +136,7 @@ def resample_to_width(grey: npt.ArrayLike, width_px: int) -> npt.NDArray[np.uint
     Each new pixel is the mean of the old pixels (and parts of pixels) it covers
     (``skimage.transform.resize_local_mean``), as a camera with larger pixels would see it; the
     means are rounded to whole grey levels. The height becomes ``round(rows · width_px / cols)``,
-    at least 1.
+    at least 1. A width above the image's is refused: it would invent pixels.
 
     Examples
     --------
@@ -150,6 +150,11 @@ def resample_to_width(grey: npt.ArrayLike, width_px: int) -> npt.NDArray[np.uint
         "width_px", width_px, low=2, hint="the working image needs at least 2 pixels across"
     )
     rows, cols = image.shape
+    if width > cols:
+        raise InvalidInputError(
+            f"width_px {width} is wider than the {cols} px image: resampling up would invent "
+            f"pixels; compare at {cols} px or fewer (the smallest image's width)"
+        )
     height = max(1, round(rows * width / cols))
     if (height, width) == (rows, cols):
         return image
