@@ -447,3 +447,5 @@ def test_where_keys_and_values_ignore_case(register_file: Path) -> None:
     assert [k for k, _ in picked] == [0, 2]
     with pytest.raises(FieldSelectionError, match=r"no field of the file has a property 'crop'"):
         select_fields(fields, where={"crop": "Vårbyg"})
+    # what the reader adds (the feature's position in its file) can be selected on as well
+    assert [k for k, _ in select_fields(fields, where={"feature_index": 1})] == [1]

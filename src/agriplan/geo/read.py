@@ -499,11 +499,12 @@ def _select(
                 + _describe_choices(fields)
             )
     for asked, value in (where or {}).items():
-        names = sorted({k for f in fields for k in f.properties} - set(_INTERNAL))
-        key = next((k for k in names if k == asked), None) or next(
-            (k for k in names if k.casefold() == str(asked).casefold()), None
+        every = sorted({k for f in fields for k in f.properties})  # internal ones match too
+        key = next((k for k in every if k == asked), None) or next(
+            (k for k in every if k.casefold() == str(asked).casefold()), None
         )
         if key is None:
+            names = [k for k in every if k not in _INTERNAL]
             raise FieldSelectionError(
                 f"no field of {label} has a property {asked!r}: properties are {names}"
             )
