@@ -9,6 +9,7 @@ import pytest
 from typer.testing import CliRunner
 
 from agriplan.cli.main import app
+from tests.lonlat_fields import write_lonlat_square
 
 runner = CliRunner()
 DESIGN_X = [1, 5, 5, 7, 7, 9, 9, 11, 11, 13, 13, 15, 15, 17, 17, 19, 19, 21]  # DESIGN.md
@@ -299,19 +300,7 @@ def test_field_dock_is_given_in_the_field_files_crs(tmp_path):
     from agriplan.geo import read_field
 
     lon0, lat0, d = 11.80, 55.60, 0.001  # a field of about 63 x 111 m in Denmark, lon/lat
-    ring = [[lon0, lat0], [lon0 + d, lat0], [lon0 + d, lat0 + d], [lon0, lat0 + d], [lon0, lat0]]
-    field_file = tmp_path / "f.geojson"
-    field_file.write_text(
-        json.dumps(
-            {
-                "type": "FeatureCollection",
-                "features": [
-                    {"type": "Feature", "properties": {},
-                     "geometry": {"type": "Polygon", "coordinates": [ring]}}
-                ],
-            }
-        )
-    )  # fmt: skip
+    field_file = write_lonlat_square(tmp_path / "f.geojson", lon0, lat0, d)
     planning = read_field(field_file).crs
     to_plan = Transformer.from_crs("EPSG:4326", planning, always_xy=True)
     dock_lonlat = (lon0 + 0.2 * d, lat0 + 0.2 * d)

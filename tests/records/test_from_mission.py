@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import itertools
-import json
 from datetime import UTC, datetime, timedelta
 
 import pytest
@@ -17,6 +16,7 @@ from agriplan.orchard import paper_layout, row_route
 from agriplan.orchard.paper import paper_costmap
 from agriplan.records import Source, default_catalog, open_store
 from agriplan.records.from_mission import crop_from_properties, mission_records
+from tests.lonlat_fields import write_lonlat_square
 
 ROBOT = Machine(width_m=0.5, turn_radius_m=0.0, energy_wh_per_m=1.0, idle_power_w=0.0)
 START = datetime(2026, 6, 1, 7, 0, tzinfo=UTC)
@@ -169,19 +169,7 @@ def _dk_field_and_route(tmp_path, properties):
     from agriplan.geo import read_field
 
     lon0, lat0, d = 11.80, 55.60, 0.0005
-    ring = [[lon0, lat0], [lon0 + d, lat0], [lon0 + d, lat0 + d], [lon0, lat0 + d], [lon0, lat0]]
-    field = tmp_path / "f.geojson"
-    field.write_text(
-        json.dumps(
-            {
-                "type": "FeatureCollection",
-                "features": [
-                    {"type": "Feature", "properties": properties,
-                     "geometry": {"type": "Polygon", "coordinates": [ring]}}
-                ],
-            }
-        )
-    )  # fmt: skip
+    field = write_lonlat_square(tmp_path / "f.geojson", lon0, lat0, d, properties)
     planning = read_field(field).crs
     to_plan = Transformer.from_crs("EPSG:4326", planning, always_xy=True)
     route = tmp_path / "route.csv"
