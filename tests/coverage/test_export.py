@@ -129,3 +129,19 @@ def test_plot_legend_names_the_headland_shading(plan, tmp_path, monkeypatch) -> 
     (labels,) = legends
     assert sum(label.startswith("headland") for label in labels) == 1
     assert {"work", "turn", "start", "end"} <= set(labels)
+
+
+def test_waypoint_headings_as_compass_bearings(plan, tmp_path) -> None:
+    ccw = plan_to_csv(plan, tmp_path / "ccw.csv", spacing_m=5.0, crs=UTM)
+    bearing = plan_to_csv(plan, tmp_path / "compass.csv", spacing_m=5.0, crs=UTM, compass=True)
+    with ccw.open() as a, bearing.open() as b:
+        rows = list(zip(csv.DictReader(a), csv.DictReader(b), strict=True))
+    # east (0 ccw) is a bearing of 90, north (90 ccw) one of 0
+    for r_ccw, r_compass in rows:
+        expected = (90.0 - float(r_ccw["heading_deg"])) % 360.0
+        got = float(r_compass["heading_deg"])
+        assert min(abs(got - expected), 360.0 - abs(got - expected)) < 0.011
+    # the 160 m x 100 m field's tracks run east-west: most worked points head east or west
+    worked = [float(b["heading_deg"]) for a, b in rows if a["tool_on"] == "1"]
+    east_west = [h for h in worked if min(abs(h - 90.0), abs(h - 270.0)) < 0.5]
+    assert len(east_west) > 0.6 * len(worked)

@@ -104,6 +104,12 @@ def cover(
             ),
         ),
     ] = None,
+    compass: Annotated[
+        bool,
+        typer.Option(
+            "--compass", help="Waypoint headings as compass bearings (0 = north, clockwise)."
+        ),
+    ] = False,
     plot: Annotated[
         Path | None,
         typer.Option("--plot", metavar="PLAN.png", help="Draw the plan into a PNG figure."),
@@ -210,7 +216,7 @@ def cover(
     if csv_path is not None:
         from agriplan.coverage.export import plan_to_csv
 
-        plan_to_csv(plan, csv_path, spacing_m=options.waypoint_spacing_m)
+        plan_to_csv(plan, csv_path, spacing_m=options.waypoint_spacing_m, compass=compass)
     if plot is not None:
         from agriplan.viz.coverage import plot_plan
 
@@ -252,10 +258,8 @@ def cover(
     if output is not None:
         con.print(f"  wrote {output} ({crs})")
     if csv_path is not None:
-        con.print(
-            f"  wrote {csv_path} (x, y in {crs}; heading_deg counter-clockwise from east; "
-            "speed km/h)"
-        )
+        heading = "a compass bearing" if compass else "counter-clockwise from east"
+        con.print(f"  wrote {csv_path} (x, y in {crs}; heading_deg {heading}; speed km/h)")
     if plot is not None:
         con.print(f"  wrote {plot}")
 

@@ -152,19 +152,28 @@ def waypoints(plan: CoveragePlan, spacing_m: float) -> np.ndarray:
     return np.vstack(rows) if rows else np.empty((0, 5))
 
 
+def _heading_deg(heading_rad: float, compass: bool) -> float:
+    """A heading in degrees in [0, 360): counter-clockwise from east, or a compass bearing."""
+    ccw = math.degrees(heading_rad)
+    return (90.0 - ccw) % 360.0 if compass else ccw % 360.0
+
+
 def plan_to_csv(
     plan: CoveragePlan,
     path: str | Path,
     *,
     spacing_m: float = 1.0,
     crs: CRS | str | int | None = None,
+    compass: bool = False,
 ) -> Path:
     """Write waypoints as CSV with columns ``x, y, heading_deg, speed, tool_on``.
 
     ``x, y`` are in ``crs`` (default the field's source CRS; lon/lat in degrees for WGS84),
     ``heading_deg`` the machine's heading in degrees counter-clockwise from east (planning
-    CRS), ``speed`` in km/h (negative when reversing), ``tool_on`` 1 or 0. Points are
-    ``spacing_m`` metres apart along every segment. The file is written whole or not at all.
+    CRS), or with ``compass`` a bearing clockwise from the planning CRS's grid north, as
+    guidance terminals show it; ``speed`` in km/h (negative when reversing), ``tool_on`` 1 or
+    0. Points are ``spacing_m`` metres apart along every segment. The file is written whole or
+    not at all.
     """
     path = Path(path)
     if path.suffix.lower() != ".csv":
@@ -191,7 +200,7 @@ def plan_to_csv(
                     [
                         f"{x:.{digits}f}",
                         f"{y:.{digits}f}",
-                        f"{math.degrees(row[2]) % 360.0:.2f}",
+                        f"{_heading_deg(row[2], compass):.2f}",
                         f"{row[3] * _KMH_PER_MPS:.2f}",
                         int(row[4]),
                     ]
