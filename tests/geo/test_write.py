@@ -212,3 +212,14 @@ def test_local_fields_write_without_crs(tmp_path: Path) -> None:
         write_field(field, tmp_path / "local.kml")
     with pytest.raises(CRSError, match=r"cannot be written in EPSG:4326"):
         write_field(field, tmp_path / "local.geojson", crs="EPSG:4326")
+
+
+def test_integers_beyond_64_bits_are_written_as_text(tmp_path: Path) -> None:
+    from shapely.geometry import Point
+
+    path = tmp_path / "big.geojson"
+    write_features(
+        [(Point(0, 0), {"n": 2**70, "m": 1}), (Point(1, 1), {"m": None})], path, crs=32632
+    )
+    props = [f["properties"] for f in json.loads(path.read_text())["features"]]
+    assert props[0] == {"n": str(2**70), "m": 1} and props[1]["m"] is None
