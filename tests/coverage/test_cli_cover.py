@@ -348,3 +348,17 @@ def test_cover_makes_the_output_folders_or_says_why_before_planning(
     (tmp_path / "a_file").write_text("")
     res = runner.invoke(app, [*args, "--csv", str(tmp_path / "a_file" / "w.csv")])
     assert res.exit_code == 1 and len(res.output.strip().splitlines()) == 1
+
+
+def test_cover_a_lat_lon_point_for_a_lon_lat_file_is_a_one_line_error(field_file, tmp_path):
+    import geopandas as gpd
+
+    wgs84 = tmp_path / "field_wgs84.geojson"
+    frame = gpd.read_file(field_file).to_crs(4326)
+    frame.to_file(wgs84)
+    c = frame.geometry.iloc[0].centroid
+    args = ["cover", str(wgs84), "--width", "3", "--turn-radius", "5", "--entry"]
+    res = runner.invoke(app, [*args, f"{c.y!r},{c.x!r}"])  # latitude first
+    assert res.exit_code == 1 and "give longitude first" in res.output
+    assert len(res.output.strip().splitlines()) == 1
+    assert runner.invoke(app, [*args, f"{c.x!r},{c.y!r}", "--json"]).exit_code == 0

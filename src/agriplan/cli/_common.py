@@ -125,6 +125,10 @@ def parse_xy(text: str, what: str = "point") -> tuple[float, float]:
     return x, y
 
 
+SWAPPED_FAR_M = 10_000.0
+"""A lon/lat point this far from its field, whose swap lies closer, is taken as lat,lon."""
+
+
 def source_point(field: Field, text: str, what: str) -> tuple[float, float]:
     """Parse ``"X,Y"`` given in the field file's CRS into the planning CRS (:func:`source_xy`)."""
     x, y = parse_xy(text, what)
@@ -154,6 +158,15 @@ def source_xy(field: Field, x: float, y: float, what: str) -> tuple[float, float
             f"{what} {x:.10g},{y:.10g} is no position in the field file's CRS {name}: "
             f"give it as {unit}"
         )
+    if geographic and abs(y) <= 180 and abs(x) <= 90:
+        swapped = field.from_source(Point(y, x))
+        far, near = (field.boundary.distance(q) for q in (p, swapped))
+        if far > SWAPPED_FAR_M and near < SWAPPED_FAR_M:
+            raise InvalidInputError(
+                f"{what} {x:.10g},{y:.10g} lies {far / 1000:.0f} km from the field, but "
+                f"{y:.10g},{x:.10g} lies within {near / 1000:.1f} km of it: give longitude "
+                "first (lon,lat)"
+            )
     return float(p.x), float(p.y)
 
 
