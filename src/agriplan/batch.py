@@ -17,6 +17,7 @@ from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
+from agriplan._atomic import replaced_whole
 from agriplan.errors import (
     AgriplanError,
     InfeasiblePlanError,
@@ -216,10 +217,8 @@ def write_rows_csv(rows: Sequence[BatchRow], path: str | Path) -> Path:
     columns: list[str] = []
     for row in flat:
         columns.extend(k for k in row if k not in columns)
-    tmp = path.with_name(path.name + ".part")
-    with tmp.open("w", newline="", encoding="utf-8") as fh:
+    with replaced_whole(path) as tmp, tmp.open("w", newline="", encoding="utf-8") as fh:
         writer = csv.DictWriter(fh, fieldnames=columns)
         writer.writeheader()
         writer.writerows(flat)
-    tmp.replace(path)
     return path

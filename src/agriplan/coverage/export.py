@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import csv
 import math
-import os
 from pathlib import Path
 from typing import Any
 
@@ -12,6 +11,7 @@ import numpy as np
 import shapely
 from pyproj import CRS
 
+from agriplan._atomic import replaced_whole
 from agriplan.coverage.drivable import sharp_corners
 from agriplan.coverage.types import CoveragePlan, SegmentKind
 from agriplan.errors import InvalidInputError
@@ -190,23 +190,17 @@ def plan_to_csv(
     coords = shapely.get_coordinates(xy) if len(pts) else np.empty((0, 2))
     geographic = target is not None and CRS.from_user_input(target).is_geographic
     digits = 8 if geographic else 3
-    partial = path.with_name(f".{path.name}.partial")
-    try:
-        with partial.open("w", newline="", encoding="utf-8") as fh:
-            w = csv.writer(fh)
-            w.writerow(["x", "y", "heading_deg", "speed", "tool_on"])
-            for (x, y), row in zip(coords, pts, strict=True):
-                w.writerow(
-                    [
-                        f"{x:.{digits}f}",
-                        f"{y:.{digits}f}",
-                        f"{_heading_deg(row[2], compass):.2f}",
-                        f"{row[3] * _KMH_PER_MPS:.2f}",
-                        int(row[4]),
-                    ]
-                )
-        os.replace(partial, path)  # complete or not at all
-    except BaseException:
-        partial.unlink(missing_ok=True)
-        raise
+    with replaced_whole(path) as tmp, tmp.open("w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh)
+        w.writerow(["x", "y", "heading_deg", "speed", "tool_on"])
+        for (x, y), row in zip(coords, pts, strict=True):
+            w.writerow(
+                [
+                    f"{x:.{digits}f}",
+                    f"{y:.{digits}f}",
+                    f"{_heading_deg(row[2], compass):.2f}",
+                    f"{row[3] * _KMH_PER_MPS:.2f}",
+                    int(row[4]),
+                ]
+            )
     return path

@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import math
 import os
-import uuid
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from datetime import UTC, date, datetime, time, timedelta
@@ -34,6 +33,7 @@ import numpy.typing as npt
 import shapely
 from shapely.geometry.base import BaseGeometry
 
+from agriplan._atomic import replaced_whole
 from agriplan.errors import InvalidInputError, InvalidRecordError
 from agriplan.records.catalog import Catalog, DecayModel, Substance, default_catalog
 from agriplan.records.model import ApplicationRecord
@@ -576,12 +576,8 @@ def _replace_atomically(out: Path, write: Any) -> Path:
     """Write through ``write(tmp)`` to a temporary file beside ``out``, then move it into place."""
     if not out.parent.is_dir():
         raise InvalidInputError(f"cannot write {out}: folder {out.parent} does not exist")
-    tmp = out.with_name(f".{out.name}.{uuid.uuid4().hex}.tmp")
-    try:
+    with replaced_whole(out) as tmp:
         write(tmp)
-        os.replace(tmp, out)
-    finally:
-        tmp.unlink(missing_ok=True)
     return out
 
 

@@ -23,7 +23,6 @@ import csv
 import enum
 import math
 import os
-import uuid
 from collections.abc import Sequence
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -31,6 +30,7 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
+from agriplan._atomic import replaced_whole
 from agriplan._options import parse_option
 from agriplan.errors import InvalidImageError, InvalidInputError
 from agriplan.spray._checks import check_int, check_number
@@ -309,22 +309,17 @@ def write_reports_csv(reports: Sequence[UniformityReport], path: str | os.PathLi
         raise InvalidInputError(f"cannot write {out}: folder {out.parent} does not exist")
     columns = [f.name for f in fields(UniformityReport)]
     columns = ["source", *(c for c in columns if c != "source")]
-    tmp = out.with_name(f".{out.name}.{uuid.uuid4().hex}.tmp")
-    try:
-        with tmp.open("w", newline="", encoding="utf-8") as handle:
-            writer = csv.DictWriter(handle, fieldnames=columns)
-            writer.writeheader()
-            for report in reports:
-                row = report.as_dict()
-                writer.writerow(
-                    {
-                        k: " ".join(f"{x:g}" for x in v) if isinstance(v, list) else v
-                        for k, v in row.items()
-                    }
-                )
-        os.replace(tmp, out)
-    finally:
-        tmp.unlink(missing_ok=True)
+    with replaced_whole(out) as tmp, tmp.open("w", newline="", encoding="utf-8") as handle:
+        writer = csv.DictWriter(handle, fieldnames=columns)
+        writer.writeheader()
+        for report in reports:
+            row = report.as_dict()
+            writer.writerow(
+                {
+                    k: " ".join(f"{x:g}" for x in v) if isinstance(v, list) else v
+                    for k, v in row.items()
+                }
+            )
     return out
 
 
