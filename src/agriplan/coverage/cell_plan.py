@@ -23,7 +23,7 @@ from agriplan.coverage.direction import Direction, candidate_angles, fixed_direc
 from agriplan.coverage.graph import build_track_graph
 from agriplan.coverage.headlands import auto_headland_passes
 from agriplan.coverage.layout import CellLayout, make_layout
-from agriplan.coverage.ordering import Order, OrderProblem, solve_boustrophedon
+from agriplan.coverage.ordering import OrderProblem
 from agriplan.coverage.route import EntryLike, RouteMemo, build_route
 from agriplan.coverage.types import (
     CellPlan,
@@ -383,8 +383,3 @@ def plan_cell(
         strategy_costs=dict(costs),
         working_area=frame.to_world(lay.headlands.w_area),
     )
-
-
-def boustrophedon_order(problem: OrderProblem) -> Order:
-    """The baseline order (re-exported for the benchmark)."""
-    return solve_boustrophedon(problem)

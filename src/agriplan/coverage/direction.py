@@ -10,7 +10,6 @@ cheapest in the chosen objective wins.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -108,10 +107,3 @@ def candidate_angles(polygon: Polygon, samples: int, keep: int = _FULL_EVALUATIO
 def _angle_gap(a: float, b: float) -> float:
     g = abs(a - b) % math.pi
     return min(g, math.pi - g)
-
-
-def choose_best(angles: list[float], evaluate: Callable[[float], float]) -> tuple[float, float]:
-    """The angle with the lowest ``evaluate`` cost, and that cost."""
-    costs = [evaluate(a) for a in angles]
-    k = int(np.argmin(costs))
-    return angles[k], costs[k]

@@ -132,13 +132,6 @@ class MissionConfig:
 # --------------------------------------------------------------------------- feasibility
 
 
-@dataclass(frozen=True)
-class _Plan:
-    dock: tuple[int, int]
-    targets: list[tuple[int, int]]
-    legs: list[npt.NDArray[np.int64]]
-
-
 def _cells_of(
     costmap: CostMap, route: Route, dock_xy_m: tuple[float, float]
 ) -> tuple[tuple[int, int], list[tuple[int, int]]]:
@@ -247,10 +240,6 @@ def _docking_wh(docking: DockingModel, machine: Machine) -> float:
 
 
 class _Stranded(Exception):
-    pass
-
-
-class _NoDock(Exception):
     pass
 
 

@@ -74,10 +74,6 @@ class UltrasonicSensor:
         check_number("noise_sd_m", self.noise_sd_m, low=0.0, hint="metres")
         check_number("min_echo_share", self.min_echo_share, low=0.0, high=1.0, hint="a share 0..1")
 
-    def is_max(self, reading_m: float | np.ndarray) -> np.ndarray:
-        """True where a reading is the maximum range (no echo)."""
-        return np.asarray(reading_m) >= self.max_range_m
-
     def read(
         self, canopy: Canopy, x_m: float, y_m: float, z_m: float, rng: np.random.Generator
     ) -> float:
