@@ -9,13 +9,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely import union_all
 from shapely.affinity import rotate
-from shapely.geometry import Polygon, box
+from shapely.geometry import LineString, Polygon, box
 
 from agriplan.coverage import CoverageOptions, plan_coverage
 from agriplan.coverage.check import check_plan
 from agriplan.coverage.drivable import sharp_corners
-from agriplan.coverage.mopup import gap_passes
+from agriplan.coverage.mopup import gap_passes, mop_up
 from agriplan.coverage.transit import transit_graph
+from agriplan.coverage.types import Segment, SegmentKind
 from agriplan.errors import InvalidInputError
 from agriplan.geo.field import Field
 from agriplan.machine import Machine
@@ -131,3 +132,53 @@ def test_one_cell_plans_get_passes_only_when_asked() -> None:
     assert check_plan(tri, M, asked.segments).problems(tri) == []
     assert asked.metrics.sharp_corners == 0
     assert_path_continuous(asked.segments, tol=1e-6)
+
+
+def _arm_field(arm_width_m: float) -> Polygon:
+    """A 100 x 60 m field with an arm 60 m long off its east side."""
+    half = 0.5 * arm_width_m
+    return union_all([box(0, 0, 100, 60), box(99, 30 - half, 160, 30 + half)])
+
+
+def _mopped_main_route(arm_width_m: float):
+    """The plan of the field without its arm, mopped up over the field with it."""
+    whole = _arm_field(arm_width_m)
+    route = plan_coverage(Field(box(0, 0, 100, 60)), M, PLAN).segments
+    tg = transit_graph(whole, 0.5 * M.width_m)
+    return route, mop_up(route, whole, tg, M, back_to_end=False)
+
+
+def _deepest_x(segments) -> float:
+    return max(max(x for x, _ in s.geometry.coords) for s in segments)
+
+
+def test_no_pass_leads_into_an_arm_too_narrow_to_turn_in() -> None:
+    # 10 m wide: a forward machine with R 5 m and a 3 m implement needs 2R + w = 13 m to
+    # turn round, so a pass deep into the arm would leave it facing the arm's end
+    route, mopped = _mopped_main_route(10.0)
+    added = mopped[len(route) :]
+    assert all(s.kind.value != "work" or s.label == "mop-up" for s in added)
+    assert _deepest_x(added) < 100 + 2 * M.turn_radius_m + M.width_m if added else True
+    assert len(sharp_corners(mopped, M.turn_radius_m)) == len(sharp_corners(route, 5.0))
+
+
+def test_an_arm_wide_enough_to_turn_in_is_mopped_up_and_left_again() -> None:
+    # the control of the test above: 24 m leaves room to turn round at its end
+    route, mopped = _mopped_main_route(24.0)
+    added = mopped[len(route) :]
+    assert any(s.label == "mop-up" and min(x for x, _ in s.geometry.coords) > 130 for s in added)
+    assert sharp_corners(mopped, M.turn_radius_m) == sharp_corners(route, M.turn_radius_m)
+    assert_path_continuous(mopped, tol=1e-6)
+
+
+def test_a_sharp_corner_the_route_already_has_does_not_stop_mop_up() -> None:
+    # the route's last segment turns sharply where it ends: the passes after it are new
+    field = box(0, 0, 100, 60)
+    tg = transit_graph(field, 1.5)
+    kink = LineString([(10, 10), (50, 10), (50, 12)])
+    route = [Segment(SegmentKind.WORK, kink, 0.0, math.pi / 2, True, False, None, "")]
+    before = len(sharp_corners(route, M.turn_radius_m))
+    mopped = mop_up(route, field, tg, M, back_to_end=False)
+    assert before == 1
+    assert sum(s.label == "mop-up" for s in mopped) >= 3
+    assert len(sharp_corners(mopped, M.turn_radius_m)) == before

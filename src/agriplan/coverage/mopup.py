@@ -4,8 +4,12 @@ Narrow wedges between cells, strips a cell's tracks stop short of and corners of
 stay unworked after the cells are planned. Where such a gap is big enough, a straight pass
 along its long axis, kept where the whole working width stays inside the field and off the
 obstacles, works most of it. The passes are chained after the route's last work, nearest
-first, each reached by one manoeuvre of the turning radius (no sharp corner), before the
-route's transit to the field's exit if it has one.
+first, before the route's transit to the field's exit if it has one. Each is reached by one
+manoeuvre of the turning radius where one fits, else by a transit followed with manoeuvres
+(turning round first if need be), never through a sharp corner. A forward-only machine can
+neither line up with a pass that starts at the border nor turn away from one that ends
+there: such an end is shortened by the turning radius. A pass that ends where the machine
+could not drive on from (a dead end too narrow to turn in) is left out.
 
 Lengths in metres, areas in square metres, headings in radians counter-clockwise from east.
 """
@@ -15,7 +19,8 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from functools import cached_property
 
 import numpy as np
 import shapely
@@ -23,7 +28,7 @@ from shapely.geometry import LineString, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from agriplan.coverage.cells import polygons_of
-from agriplan.coverage.drivable import sharp_corners
+from agriplan.coverage.drivable import sharp_corner_segments
 from agriplan.coverage.driving import transit_segments
 from agriplan.coverage.metrics import robust_union, swept_area
 from agriplan.coverage.route import sampling_step
@@ -34,15 +39,14 @@ from agriplan.machine import Machine
 
 __all__ = ["Pass", "gap_passes", "mop_up"]
 
-_Link = Callable[[Pose, Pose], list[Segment]]
-"""A transit from one pose to another (raises UnreachableError where none is found)."""
-
 MIN_GAIN_WIDTHS2 = 0.5
 """A mop-up pass must work at least this many square widths of unworked ground (4.5 m² for a
 3 m implement): smaller gaps are not worth a transit."""
 MIN_EFFICIENCY = 0.2
 """A mop-up pass must work unworked ground over at least this share of the area it sweeps."""
 _MIN_PASS_M = 0.5
+_PROBE_M = 0.5
+"""How far beyond a pass's end the free region is looked for, metres."""
 _STEP_M = 0.25
 """Sampling step along a pass, metres."""
 _CROSS = 15
@@ -168,34 +172,113 @@ def _end_pose(seg: Segment) -> Pose:
     return Pose(x, y, seg.end_heading)
 
 
-def _leg(
-    here: Segment, p: Pass, forward: bool, link: _Link, radius_m: float
-) -> list[Segment] | None:
-    """The transit from the end of ``here`` into pass ``p`` and the pass, if they drive
-    without a sharp corner."""
-    work = p.driven(forward)
-    x, y = work.geometry.coords[0]
-    try:
-        lead = link(_end_pose(here), Pose(x, y, work.start_heading))
-    except UnreachableError:
+def _sharp_after(here: Segment, rest: Sequence[Segment], radius_m: float) -> bool:
+    """Whether driving ``rest`` after ``here`` adds a sharp corner (one inside ``here``, left
+    by the route where no manoeuvre fits, is not this drive's)."""
+    return any(ab != (0, 0) for ab in sharp_corner_segments([here, *rest], radius_m))
+
+
+@dataclass
+class _Driver:
+    """Drives from the end of one segment to a pose inside the free region of ``tg``."""
+
+    tg: TransitGraph
+    machine: Machine
+    step: float
+    deadline: float = math.inf
+    """No drive is tried after this :func:`time.perf_counter` time."""
+
+    def _link(self, a: Pose, b: Pose, direct: bool) -> list[Segment]:
+        return transit_segments(self.tg, a, b, self.machine, self.step, direct=direct)
+
+    def drive(
+        self, here: Segment, goal: Pose, then: Sequence[Segment] = ()
+    ) -> list[Segment] | None:
+        """A transit from the end of ``here`` to ``goal`` that, followed by ``then``, adds no
+        sharp corner, or None. Tried in turn: one manoeuvre of the turning radius; the
+        shortest transit followed with manoeuvres; turning round on the spot, then that
+        transit (out of a pass that ends facing a border)."""
+        start = _end_pose(here)
+        turned = Pose(start.x, start.y, start.heading + math.pi)
+        tries: list[Callable[[], list[Segment]]] = [
+            lambda: self._link(start, goal, True),
+            lambda: self._link(start, goal, False),
+            lambda: self._link(start, turned, True) + self._link(turned, goal, False),
+        ]
+        radius_m = self.machine.turn_radius_m
+        for attempt in tries:
+            if time.perf_counter() >= self.deadline:
+                return None
+            try:
+                segs = attempt()
+            except UnreachableError:
+                continue
+            if not _sharp_after(here, [*segs, *then], radius_m):
+                return segs
         return None
-    return None if sharp_corners([here, *lead, work], radius_m) else [*lead, work]
 
+    def leg(self, here: Segment, p: Pass, forward: bool) -> list[Segment] | None:
+        """The transit from the end of ``here`` into pass ``p`` and the pass, if they drive
+        without a sharp corner and the machine can drive on from the pass's end (a pass
+        into a dead end it cannot turn in is left out)."""
+        work = self._room_to_turn(p.driven(forward))
+        if work is None:
+            return None
+        x, y = work.geometry.coords[0]
+        lead = self.drive(here, Pose(x, y, work.start_heading), then=(work,))
+        if lead is None or not self.can_leave(work, _end_pose(here)):
+            return None
+        return [*lead, work]
 
-def _back(here: Segment, end: Pose, link: _Link, radius_m: float) -> list[Segment] | None:
-    """A transit from the end of ``here`` to the point of ``end`` that drives without a sharp
-    corner, arriving with ``end``'s heading, the heading straight from ``here``, or ``here``'s
-    own (the end is a point: any heading does)."""
-    start = _end_pose(here)
-    toward = math.atan2(end.y - start.y, end.x - start.x)
-    for heading in (end.heading, toward, start.heading):
-        try:
-            back = link(start, Pose(end.x, end.y, heading))
-        except UnreachableError:
-            continue
-        if not sharp_corners([here, *back], radius_m):
-            return back
-    return None
+    def _room_to_turn(self, work: Segment) -> Segment | None:
+        """``work`` shortened by the turning radius at an end that meets the border of the
+        free region: a forward-only machine can neither line up with a pass that starts
+        there nor turn away from one that ends there (None when too little is left)."""
+        if self.machine.can_reverse:
+            return work
+        (ax, ay), (bx, by) = work.geometry.coords
+        d = np.array([math.cos(work.start_heading), math.sin(work.start_heading)])
+        a, b = np.array([ax, ay]), np.array([bx, by])
+        r = self.machine.turn_radius_m
+        probe = np.array([a - _PROBE_M * d, b + _PROBE_M * d])
+        open_a, open_b = shapely.contains_xy(self._free, probe[:, 0], probe[:, 1])
+        a = a if open_a else a + r * d
+        b = b if open_b else b - r * d
+        if float((b - a) @ d) < _MIN_PASS_M:
+            return None
+        return replace(work, geometry=LineString([a, b]))
+
+    @cached_property
+    def _free(self) -> BaseGeometry:
+        free = self.tg.free
+        shapely.prepare(free)
+        return free
+
+    def can_leave(self, here: Segment, came_from: Pose) -> bool:
+        """Whether the machine can drive on from the end of ``here``: back to where it came
+        from, or to the most open point of the free region (not out of a dead end too narrow
+        to turn in)."""
+        return self.back(here, came_from) is not None or self.back(here, self.hub) is not None
+
+    @cached_property
+    def hub(self) -> Pose:
+        """The centre of the widest circle inside the free region: from there a machine
+        that can turn round reaches every part it can reach at all."""
+        free = max(polygons_of(self.tg.free), key=lambda g: g.area)
+        x, y = shapely.maximum_inscribed_circle(free, tolerance=1.0).coords[0]
+        return Pose(x, y, 0.0)
+
+    def back(self, here: Segment, end: Pose) -> list[Segment] | None:
+        """A transit from the end of ``here`` to the point of ``end``, arriving with ``end``'s
+        heading, the heading straight from ``here``, or ``here``'s own (the end is a point:
+        any heading does), or None."""
+        start = _end_pose(here)
+        toward = math.atan2(end.y - start.y, end.x - start.x)
+        for heading in (end.heading, toward, start.heading):
+            back = self.drive(here, Pose(end.x, end.y, heading))
+            if back is not None:
+                return back
+        return None
 
 
 def mop_up(
@@ -211,17 +294,15 @@ def mop_up(
 
     The passes (:func:`gap_passes`, over the free region of the transit graph ``tg`` of
     ``workable``) are taken nearest first from the route's end, each driven the way round
-    that one manoeuvre of the turning radius reaches without a sharp corner (else left out).
+    that a transit reaches without a sharp corner and from whose end the machine can drive
+    on (:class:`_Driver`; else left out).
     Nothing is done after ``deadline`` (a :func:`time.perf_counter` time). With
     ``back_to_end`` (the field has an exit) the passes come after the route's last work and
     before its transit to the exit, the route ending where it did; the last passes are
     dropped until the transit to the exit drives without a sharp corner.
     """
-    width_m, radius_m = machine.width_m, machine.turn_radius_m
-    step = sampling_step(machine)
-
-    def link(a: Pose, b: Pose) -> list[Segment]:
-        return transit_segments(tg, a, b, machine, step, direct=True)
+    width_m = machine.width_m
+    driver = _Driver(tg, machine, sampling_step(machine), deadline)
 
     route = list(segments)
     worked = [i for i, s in enumerate(route) if s.tool_on]
@@ -242,12 +323,13 @@ def mop_up(
         k = int(np.argmin(np.minimum(d0, d1)))
         p = todo.pop(k)
         first = bool(d0[k] <= d1[k])
-        leg = _leg(here, p, first, link, radius_m) or _leg(here, p, not first, link, radius_m)
+        leg = driver.leg(here, p, first) or driver.leg(here, p, not first)
         if leg is not None:
             legs.append(leg)
     if back_to_end:
+        to_exit = replace(driver, deadline=math.inf)  # the route must end where it did
         while legs:
-            back = _back(legs[-1][-1], end, link, radius_m)
+            back = to_exit.back(legs[-1][-1], end)
             if back is not None:
                 legs.append(back)
                 break

@@ -839,7 +839,7 @@ def plan_multicell(
     skipped = float(counts.get("skipped", 0.0))
     mending = mending_budget(t0 + MENDING_SHARE * effort_s)
     segments = make_drivable(segments, tg, machine, step, budget_s=mending)
-    if options.mop_up is not False:
+    if options.mop_up or (options.mop_up is None and len(chosen) > 1):
         segments = mop_up(
             segments,
             workable,

@@ -257,7 +257,7 @@ class CoverageOptions:
         no ground twice there (small gaps instead).
     mop_up : bool or None
         Work the larger gaps a route leaves (wedges between cells, corners of odd parts) with
-        straight passes after it, where one manoeuvre of the turning radius reaches them
+        straight passes after it, where the machine reaches them and can drive on after
         (:mod:`agriplan.coverage.mopup`). None (default): on plans of several cells only (a
         plan of one cell leaves crescents at its corners, worth little per metre driven: on
         the 37 near-convex parcels +0.15 % coverage for +48 % non-working length); True: on
