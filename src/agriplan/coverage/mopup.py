@@ -5,8 +5,8 @@ stay unworked after the cells are planned. Where such a gap is big enough, a str
 along its long axis, kept where the whole working width stays inside the field and off the
 obstacles, works most of it. The passes are chained after the route's last work, nearest
 first, before the route's transit to the field's exit if it has one. Each is reached by one
-manoeuvre of the turning radius where one fits, else by a transit followed with manoeuvres
-(turning round first if need be), never through a sharp corner. A forward-only machine can
+manoeuvre of the turning radius, or (in a plan without deadlines) by a transit followed with
+manoeuvres, turning round first if need be; never through a sharp corner. A forward-only machine can
 neither line up with a pass that starts at the border nor turn away from one that ends
 there: such an end is shortened by the turning radius. A pass that ends where the machine
 could not drive on from (a dead end too narrow to turn in) is left out.
@@ -195,9 +195,10 @@ class _Driver:
         self, here: Segment, goal: Pose, then: Sequence[Segment] = ()
     ) -> list[Segment] | None:
         """A transit from the end of ``here`` to ``goal`` that, followed by ``then``, adds no
-        sharp corner, or None. Tried in turn: one manoeuvre of the turning radius; the
-        shortest transit followed with manoeuvres; turning round on the spot, then that
-        transit (out of a pass that ends facing a border)."""
+        sharp corner, or None. Tried in turn: one manoeuvre of the turning radius; then,
+        in a plan without deadlines only, the shortest transit followed with manoeuvres, and
+        turning round on the spot before that transit (out of a pass that ends facing a
+        border)."""
         start = _end_pose(here)
         turned = Pose(start.x, start.y, start.heading + math.pi)
         tries: list[Callable[[], list[Segment]]] = [
@@ -205,6 +206,8 @@ class _Driver:
             lambda: self._link(start, goal, False),
             lambda: self._link(start, turned, True) + self._link(turned, goal, False),
         ]
+        if math.isfinite(self.deadline):
+            tries = tries[:1]  # the transits take time a plan with deadlines does not have
         radius_m = self.machine.turn_radius_m
         for attempt in tries:
             if time.perf_counter() >= self.deadline:
