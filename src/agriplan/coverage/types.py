@@ -177,8 +177,9 @@ class ABLine:
         return cls(float(a[0]), float(a[1]), math.atan2(dy, dx))
 
 
-DEFAULT_EFFORT_S = 2.0
-"""Planning time a field planned in cells aims at by default, seconds."""
+DEFAULT_EFFORT_S = 1.7
+"""Planning time a field planned in cells aims at by default, seconds: the plan is then completed
+and checked, so the hardest register parcels finish in about 2 s."""
 REPRODUCIBLE_SOLUTIONS = 50
 """Solutions after which an OR-Tools search stops when the plan has no deadlines."""
 
