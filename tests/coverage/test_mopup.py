@@ -14,9 +14,10 @@ from shapely.geometry import LineString, Polygon, box
 from agriplan.coverage import CoverageOptions, plan_coverage
 from agriplan.coverage.check import check_plan
 from agriplan.coverage.drivable import sharp_corners
-from agriplan.coverage.mopup import gap_passes, mop_up
+from agriplan.coverage.metrics import swept_area
+from agriplan.coverage.mopup import _Driver, gap_passes, mop_up
 from agriplan.coverage.transit import transit_graph
-from agriplan.coverage.types import Segment, SegmentKind
+from agriplan.coverage.types import Pose, Segment, SegmentKind
 from agriplan.errors import InvalidInputError
 from agriplan.geo.field import Field
 from agriplan.machine import Machine
@@ -157,12 +158,12 @@ def test_no_pass_leads_into_an_arm_too_narrow_to_turn_in() -> None:
     # turn round, so a pass deep into the arm would leave it facing the arm's end
     route, mopped = _mopped_main_route(10.0)
     added = mopped[len(route) :]
-    assert all(s.kind.value != "work" or s.label == "mop-up" for s in added)
-    assert _deepest_x(added) < 100 + 2 * M.turn_radius_m + M.width_m if added else True
+    assert added and all(s.kind.value != "work" or s.label == "mop-up" for s in added)
+    assert _deepest_x(added) < 100 + 2 * M.turn_radius_m + M.width_m
     assert len(sharp_corners(mopped, M.turn_radius_m)) == len(sharp_corners(route, 5.0))
 
 
-def test_an_arm_wide_enough_to_turn_in_is_mopped_up_and_left_again() -> None:
+def test_an_arm_wide_enough_to_turn_in_is_mopped_up() -> None:
     # the control of the test above: 24 m leaves room to turn round at its end
     route, mopped = _mopped_main_route(24.0)
     added = mopped[len(route) :]
@@ -181,4 +182,31 @@ def test_a_sharp_corner_the_route_already_has_does_not_stop_mop_up() -> None:
     mopped = mop_up(route, field, tg, M, back_to_end=False)
     assert before == 1
     assert sum(s.label == "mop-up" for s in mopped) >= 3
-    assert len(sharp_corners(mopped, M.turn_radius_m)) == before
+    # the corner is neither joined by another nor made sharper by what follows it
+    (corner,) = sharp_corners(mopped, M.turn_radius_m)
+    assert corner[2] < sharp_corners(route, M.turn_radius_m)[0][2] + 0.2
+
+
+def test_a_pass_round_a_bend_is_reached_by_a_transit_without_deadlines() -> None:
+    # from one arm of a U to the other: no single manoeuvre of the turning radius fits
+    u = union_all([box(0, 0, 100, 24), box(0, 0, 24, 80), box(76, 0, 100, 80)])
+    tg = transit_graph(u, 0.5 * M.width_m)
+    here = Segment(
+        SegmentKind.WORK,
+        LineString([(12, 70), (12, 50)]),
+        -math.pi / 2,
+        -math.pi / 2,
+        True,
+        False,
+        None,
+        "",
+    )
+    goal = Pose(88.0, 50.0, math.pi / 2)
+    assert _Driver(tg, M, 0.5, transits=False).drive(here, goal) is None
+    segs = _Driver(tg, M, 0.5, transits=True).drive(here, goal)
+    assert segs is not None
+    assert sharp_corners([here, *segs], M.turn_radius_m) == []
+    assert_path_continuous([here, *segs], tol=1e-6)
+    assert segs[-1].geometry.coords[-1] == pytest.approx((88.0, 50.0))
+    outside = sum(a.difference(u).area for a in swept_area(segs, M.width_m))
+    assert outside < 1e-2

@@ -6,10 +6,10 @@ along its long axis, kept where the whole working width stays inside the field a
 obstacles, works most of it. The passes are chained after the route's last work, nearest
 first, before the route's transit to the field's exit if it has one. Each is reached by one
 manoeuvre of the turning radius, or (in a plan without deadlines) by a transit followed with
-manoeuvres, turning round first if need be; never through a sharp corner. A forward-only machine can
-neither line up with a pass that starts at the border nor turn away from one that ends
-there: such an end is shortened by the turning radius. A pass that ends where the machine
-could not drive on from (a dead end too narrow to turn in) is left out.
+manoeuvres; never through a sharp corner. A forward-only machine can neither line up with a
+pass that starts nearer than the turning radius to the border nor turn away from one that
+ends nearer: such an end is shortened. A pass that ends where the machine could not drive on
+from (a dead end too narrow to turn in) is left out.
 
 Lengths in metres, areas in square metres, headings in radians counter-clockwise from east.
 """
@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from functools import cached_property
 
@@ -28,7 +28,7 @@ from shapely.geometry import LineString, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from agriplan.coverage.cells import polygons_of
-from agriplan.coverage.drivable import sharp_corner_segments
+from agriplan.coverage.drivable import DRIVE_TOLERANCE_M, sharp_corners
 from agriplan.coverage.driving import transit_segments
 from agriplan.coverage.metrics import robust_union, swept_area
 from agriplan.coverage.route import sampling_step
@@ -45,8 +45,6 @@ MIN_GAIN_WIDTHS2 = 0.5
 MIN_EFFICIENCY = 0.2
 """A mop-up pass must work unworked ground over at least this share of the area it sweeps."""
 _MIN_PASS_M = 0.5
-_PROBE_M = 0.5
-"""How far beyond a pass's end the free region is looked for, metres."""
 _STEP_M = 0.25
 """Sampling step along a pass, metres."""
 _CROSS = 15
@@ -173,20 +171,34 @@ def _end_pose(seg: Segment) -> Pose:
 
 
 def _sharp_after(here: Segment, rest: Sequence[Segment], radius_m: float) -> bool:
-    """Whether driving ``rest`` after ``here`` adds a sharp corner (one inside ``here``, left
-    by the route where no manoeuvre fits, is not this drive's)."""
-    return any(ab != (0, 0) for ab in sharp_corner_segments([here, *rest], radius_m))
+    """Whether driving ``rest`` after ``here`` adds a sharp corner. Corners inside ``here``
+    (left by the route where no manoeuvre fits) are not this drive's; but a new one within a
+    turning radius of such a corner is merged into it, so a corner that ``rest`` makes
+    sharper by as much as a corner of its own would be counts too."""
+    before = sharp_corners([here], radius_m)
+    after = sharp_corners([here, *rest], radius_m)
+    if len(after) != len(before):
+        return True
+    new = 2.0 * math.acos(radius_m / (radius_m + DRIVE_TOLERANCE_M))  # as drivable.py's cut
+    return any(a[2] > b[2] + new for a, b in zip(after, before, strict=True))
 
 
 @dataclass
 class _Driver:
-    """Drives from the end of one segment to a pose inside the free region of ``tg``."""
+    """Drives from the end of one segment to a pose inside the free region of ``tg``.
+
+    With ``transits`` (a plan without deadlines), a goal that no single manoeuvre of the
+    turning radius reaches is also tried along the shortest transit, followed with
+    manoeuvres; with deadlines that takes time the plan does not have."""
 
     tg: TransitGraph
     machine: Machine
     step: float
     deadline: float = math.inf
     """No drive is tried after this :func:`time.perf_counter` time."""
+    transits: bool = False
+    min_gain_m2: float = 0.0
+    """A pass shortened to leave room to turn must still work this much."""
 
     def _link(self, a: Pose, b: Pose, direct: bool) -> list[Segment]:
         return transit_segments(self.tg, a, b, self.machine, self.step, direct=direct)
@@ -195,61 +207,62 @@ class _Driver:
         self, here: Segment, goal: Pose, then: Sequence[Segment] = ()
     ) -> list[Segment] | None:
         """A transit from the end of ``here`` to ``goal`` that, followed by ``then``, adds no
-        sharp corner, or None. Tried in turn: one manoeuvre of the turning radius; then,
-        in a plan without deadlines only, the shortest transit followed with manoeuvres, and
-        turning round on the spot before that transit (out of a pass that ends facing a
-        border)."""
+        sharp corner, or None."""
         start = _end_pose(here)
-        turned = Pose(start.x, start.y, start.heading + math.pi)
-        tries: list[Callable[[], list[Segment]]] = [
-            lambda: self._link(start, goal, True),
-            lambda: self._link(start, goal, False),
-            lambda: self._link(start, turned, True) + self._link(turned, goal, False),
-        ]
-        if math.isfinite(self.deadline):
-            tries = tries[:1]  # the transits take time a plan with deadlines does not have
-        radius_m = self.machine.turn_radius_m
-        for attempt in tries:
+        for direct in (True, False) if self.transits else (True,):
             if time.perf_counter() >= self.deadline:
                 return None
             try:
-                segs = attempt()
+                segs = self._link(start, goal, direct)
             except UnreachableError:
                 continue
-            if not _sharp_after(here, [*segs, *then], radius_m):
+            if not _sharp_after(here, [*segs, *then], self.machine.turn_radius_m):
                 return segs
         return None
 
     def leg(self, here: Segment, p: Pass, forward: bool) -> list[Segment] | None:
         """The transit from the end of ``here`` into pass ``p`` and the pass, if they drive
         without a sharp corner and the machine can drive on from the pass's end (a pass
-        into a dead end it cannot turn in is left out)."""
-        work = self._room_to_turn(p.driven(forward))
-        if work is None:
-            return None
-        x, y = work.geometry.coords[0]
-        lead = self.drive(here, Pose(x, y, work.start_heading), then=(work,))
-        if lead is None or not self.can_leave(work, _end_pose(here)):
-            return None
-        return [*lead, work]
+        into a dead end it cannot turn in is left out). A forward-only machine tries the
+        pass as drawn and, failing that, with room to turn at its ends (:meth:`_room_to_turn`)."""
+        drawn = p.driven(forward)
+        ways = [drawn]
+        if not self.machine.can_reverse:
+            roomy = self._room_to_turn(p, drawn)
+            if roomy is not None and roomy.geometry.length < drawn.geometry.length - 1e-6:
+                ways.append(roomy)
+        for work in ways:
+            x, y = work.geometry.coords[0]
+            lead = self.drive(here, Pose(x, y, work.start_heading), then=(work,))
+            if lead is not None and self.can_leave(work, _end_pose(here)):
+                return [*lead, work]
+        return None
 
-    def _room_to_turn(self, work: Segment) -> Segment | None:
-        """``work`` shortened by the turning radius at an end that meets the border of the
-        free region: a forward-only machine can neither line up with a pass that starts
-        there nor turn away from one that ends there (None when too little is left)."""
-        if self.machine.can_reverse:
-            return work
+    def _room_to_turn(self, p: Pass, work: Segment) -> Segment | None:
+        """``work`` (pass ``p`` driven one way) with each end kept at least the turning radius
+        from the border of the free region ahead of it, along the pass: a forward-only
+        machine can neither line up with a pass that starts nearer nor turn away from one
+        that ends nearer. None when what is left is too short or works too little."""
         (ax, ay), (bx, by) = work.geometry.coords
-        d = np.array([math.cos(work.start_heading), math.sin(work.start_heading)])
         a, b = np.array([ax, ay]), np.array([bx, by])
+        length = float(np.hypot(*(b - a)))
+        d = (b - a) / length
         r = self.machine.turn_radius_m
-        probe = np.array([a - _PROBE_M * d, b + _PROBE_M * d])
-        open_a, open_b = shapely.contains_xy(self._free, probe[:, 0], probe[:, 1])
-        a = a if open_a else a + r * d
-        b = b if open_b else b - r * d
-        if float((b - a) @ d) < _MIN_PASS_M:
+        a = a + max(0.0, r - self._clear_run(a, -d)) * d
+        b = b - max(0.0, r - self._clear_run(b, d)) * d
+        kept = float((b - a) @ d)
+        if kept < _MIN_PASS_M or p.gain_m2 * kept / length < self.min_gain_m2:
             return None
         return replace(work, geometry=LineString([a, b]))
+
+    def _clear_run(self, xy: np.ndarray, d: np.ndarray) -> float:
+        """How far the free region runs on from ``xy`` along ``d``, up to the turning radius
+        (metres, sampled every :data:`_STEP_M`)."""
+        r = self.machine.turn_radius_m
+        t = np.arange(_STEP_M, r + _STEP_M, _STEP_M)
+        pts = xy + t[:, None] * d
+        out = ~shapely.contains_xy(self._free, pts[:, 0], pts[:, 1])
+        return float(t[np.argmax(out)] - _STEP_M) if out.any() else r
 
     @cached_property
     def _free(self) -> BaseGeometry:
@@ -259,17 +272,31 @@ class _Driver:
 
     def can_leave(self, here: Segment, came_from: Pose) -> bool:
         """Whether the machine can drive on from the end of ``here``: back to where it came
-        from, or to the most open point of the free region (not out of a dead end too narrow
-        to turn in)."""
-        return self.back(here, came_from) is not None or self.back(here, self.hub) is not None
+        from, or to the most open point of its part of the free region (not out of a dead
+        end too narrow to turn in)."""
+        if self.back(here, came_from) is not None:
+            return True
+        x, y = here.geometry.coords[-1]
+        return self.back(here, self._hub_near(x, y)) is not None
+
+    def _hub_near(self, x: float, y: float) -> Pose:
+        """The centre of the widest circle inside the part of the free region nearest to
+        ``(x, y)``: from there a machine that can turn round reaches every place of that part
+        it can reach at all."""
+        parts = self._parts
+        k = int(np.argmin(shapely.distance(parts, shapely.Point(x, y))))
+        if k not in self._hubs:
+            cx, cy = shapely.maximum_inscribed_circle(parts[k], tolerance=1.0).coords[0]
+            self._hubs[k] = Pose(cx, cy, 0.0)
+        return self._hubs[k]
 
     @cached_property
-    def hub(self) -> Pose:
-        """The centre of the widest circle inside the free region: from there a machine
-        that can turn round reaches every part it can reach at all."""
-        free = max(polygons_of(self.tg.free), key=lambda g: g.area)
-        x, y = shapely.maximum_inscribed_circle(free, tolerance=1.0).coords[0]
-        return Pose(x, y, 0.0)
+    def _parts(self) -> np.ndarray:
+        return np.array(polygons_of(self.tg.free), dtype=object)
+
+    @cached_property
+    def _hubs(self) -> dict[int, Pose]:
+        return {}
 
     def back(self, here: Segment, end: Pose) -> list[Segment] | None:
         """A transit from the end of ``here`` to the point of ``end``, arriving with ``end``'s
@@ -299,13 +326,16 @@ def mop_up(
     ``workable``) are taken nearest first from the route's end, each driven the way round
     that a transit reaches without a sharp corner and from whose end the machine can drive
     on (:class:`_Driver`; else left out).
-    Nothing is done after ``deadline`` (a :func:`time.perf_counter` time). With
+    No pass is tried after ``deadline`` (a :func:`time.perf_counter` time). With
     ``back_to_end`` (the field has an exit) the passes come after the route's last work and
     before its transit to the exit, the route ending where it did; the last passes are
     dropped until the transit to the exit drives without a sharp corner.
     """
     width_m = machine.width_m
-    driver = _Driver(tg, machine, sampling_step(machine), deadline)
+    min_gain = MIN_GAIN_WIDTHS2 * width_m**2
+    driver = _Driver(
+        tg, machine, sampling_step(machine), deadline, not math.isfinite(deadline), min_gain
+    )
 
     route = list(segments)
     worked = [i for i, s in enumerate(route) if s.tool_on]
@@ -313,7 +343,7 @@ def mop_up(
         return route
     covered = robust_union(swept_area([route[i] for i in worked], width_m))
     gaps = workable.difference(covered)
-    todo = gap_passes(gaps, tg.free, width_m, MIN_GAIN_WIDTHS2 * width_m**2, deadline)
+    todo = gap_passes(gaps, tg.free, width_m, min_gain, deadline)
     end = _end_pose(route[-1])
     # with an exit, the passes come before the route's last transit (to the exit)
     body = route[: worked[-1] + 1] if back_to_end else route
