@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 
 import numpy as np
@@ -172,9 +172,9 @@ def _end_pose(seg: Segment) -> Pose:
 
 def _sharp_after(here: Segment, rest: Sequence[Segment], radius_m: float) -> bool:
     """Whether driving ``rest`` after ``here`` adds a sharp corner. Corners inside ``here``
-    (left by the route where no manoeuvre fits) are not this drive's; but a new one within a
-    turning radius of such a corner is merged into it, so a corner that ``rest`` makes
-    sharper by as much as a corner of its own would be counts too."""
+    (left by the route where no manoeuvre fits) are not this drive's. A new corner within a
+    turning radius of one of them is merged into it, so a corner of ``here`` that ``rest``
+    makes sharper by as much as a corner of its own would be counts as new."""
     before = sharp_corners([here], radius_m)
     after = sharp_corners([here, *rest], radius_m)
     if len(after) != len(before):
@@ -199,6 +199,7 @@ class _Driver:
     transits: bool = False
     min_gain_m2: float = 0.0
     """A pass shortened to leave room to turn must still work this much."""
+    _hubs: dict[int, Pose] = field(default_factory=dict, init=False, repr=False)
 
     def _link(self, a: Pose, b: Pose, direct: bool) -> list[Segment]:
         return transit_segments(self.tg, a, b, self.machine, self.step, direct=direct)
@@ -293,10 +294,6 @@ class _Driver:
     @cached_property
     def _parts(self) -> np.ndarray:
         return np.array(polygons_of(self.tg.free), dtype=object)
-
-    @cached_property
-    def _hubs(self) -> dict[int, Pose]:
-        return {}
 
     def back(self, here: Segment, end: Pose) -> list[Segment] | None:
         """A transit from the end of ``here`` to the point of ``end``, arriving with ``end``'s
