@@ -21,8 +21,10 @@ run under about three minutes; ``--all`` plans every parcel.
 
 Run: ``.venv/bin/python bench/bench_coverage_cells.py [--all | --sample N] [--limit N]
 [--repeats K] [--workers W] [--planner coverage|multicell] [--reverse] [--reproducible]
-[--no-mop-up]`` (``--reproducible`` plans without deadlines: the same figures on every run;
-``--no-mop-up`` plans without mop-up passes, to compare).
+[--no-mop-up] [--rows PATH] [--against PATH]`` (``--reproducible`` plans without deadlines:
+the same figures on every run; ``--no-mop-up`` plans without mop-up passes, to compare;
+``--rows`` writes a CSV row per parcel, and ``--against`` compares a run parcel by parcel with
+such a file written before a change).
 Skips (exit 0) when ``../shared/data`` is absent.
 """
 
@@ -180,6 +182,12 @@ def main() -> int:
         action="store_false",
         help="plan without mop-up passes over the gaps the route leaves (mop_up=False)",
     )
+    parser.add_argument(
+        "--rows", type=Path, help="write one CSV row per parcel here (to compare runs later)"
+    )
+    parser.add_argument(
+        "--against", type=Path, help="compare parcel by parcel with the --rows CSV of a past run"
+    )
     args = parser.parse_args()
     if not LPIS.is_dir():
         print(f"skipped: {LPIS} is absent (the shared data is not beside this clone)")
@@ -275,7 +283,69 @@ def main() -> int:
         "parcels with holes covers a median 65 % and takes a median 0.8 s (up to 3.2 s)."
     )
     print(f"wall time {wall:.1f} s")
+    if args.rows:
+        _write_rows(args.rows, records)
+        print(f"wrote {args.rows}")
+    if args.against:
+        _compare(_read_rows(args.against), records)
     return 0
+
+
+_ROW_KEYS = ("name", "group", "status", "coverage", "overlap", "nonworking", "sharp", "time")
+
+
+def _write_rows(path: Path, records: list[dict[str, object]]) -> None:
+    """One CSV row per parcel: its name, group, status and figures."""
+    import csv
+
+    with path.open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=_ROW_KEYS, extrasaction="ignore")
+        writer.writeheader()
+        writer.writerows({k: r.get(k, "") for k in _ROW_KEYS} for r in records)
+
+
+def _read_rows(path: Path) -> dict[str, dict[str, str]]:
+    import csv
+
+    with path.open(newline="") as f:
+        return {row["name"]: row for row in csv.DictReader(f)}
+
+
+def _compare(before: dict[str, dict[str, str]], records: list[dict[str, object]]) -> None:
+    """Coverage parcel by parcel against a past run: mean change, better and worse counts,
+    the largest changes, and the medians of overlap and non-working length per group."""
+    pairs = [
+        (r, before[str(r["name"])])
+        for r in records
+        if r["status"] in ("ok", "unsafe") and before.get(str(r["name"]), {}).get("coverage")
+    ]
+    if not pairs:
+        print("\nno parcel planned in both runs")
+        return
+    delta = {str(r["name"]): float(r["coverage"]) - float(b["coverage"]) for r, b in pairs}  # type: ignore[arg-type]
+    better = sum(d > 1e-4 for d in delta.values())
+    worse = sum(d < -1e-4 for d in delta.values())
+    mean = 100 * statistics.mean(delta.values())
+    print(
+        f"\nagainst the past run, {len(pairs)} parcels: coverage {mean:+.3f} % mean, "
+        f"{better} better, {worse} worse"
+    )
+    ranked = sorted(delta, key=lambda n: delta[n])
+    for name in [*ranked[:3], *ranked[-3:][::-1]]:
+        b = before[name]
+        now = next(float(r["coverage"]) for r, _ in pairs if r["name"] == name)  # type: ignore[arg-type]
+        print(f"  {name:<28} {100 * float(b['coverage']):6.2f} -> {100 * now:6.2f} %")
+    for group in ["single cell", "non-convex", "with holes"]:
+        g = [(r, b) for r, b in pairs if r["group"] == group]
+        if not g:
+            continue
+        med = statistics.median
+        print(
+            f"  {group:<12} overlap % {100 * med(float(b['overlap']) for _, b in g):.2f} -> "
+            f"{100 * med(float(r['overlap']) for r, _ in g):.2f}, non-working m "  # type: ignore[arg-type]
+            f"{med(float(b['nonworking']) for _, b in g):.0f} -> "
+            f"{med(float(r['nonworking']) for r, _ in g):.0f}"  # type: ignore[arg-type]
+        )
 
 
 if __name__ == "__main__":
