@@ -322,7 +322,8 @@ def _compare(before: dict[str, dict[str, str]], records: list[dict[str, object]]
     if not pairs:
         print("\nno parcel planned in both runs")
         return
-    delta = {str(r["name"]): float(r["coverage"]) - float(b["coverage"]) for r, b in pairs}  # type: ignore[arg-type]
+    now = {str(r["name"]): float(r["coverage"]) for r, _ in pairs}  # type: ignore[arg-type]
+    delta = {name: cov - float(before[name]["coverage"]) for name, cov in now.items()}
     better = sum(d > 1e-4 for d in delta.values())
     worse = sum(d < -1e-4 for d in delta.values())
     mean = 100 * statistics.mean(delta.values())
@@ -332,9 +333,8 @@ def _compare(before: dict[str, dict[str, str]], records: list[dict[str, object]]
     )
     ranked = sorted(delta, key=lambda n: delta[n])
     for name in [*ranked[:3], *ranked[-3:][::-1]]:
-        b = before[name]
-        now = next(float(r["coverage"]) for r, _ in pairs if r["name"] == name)  # type: ignore[arg-type]
-        print(f"  {name:<28} {100 * float(b['coverage']):6.2f} -> {100 * now:6.2f} %")
+        was = float(before[name]["coverage"])
+        print(f"  {name:<28} {100 * was:6.2f} -> {100 * now[name]:6.2f} %")
     for group in ["single cell", "non-convex", "with holes"]:
         g = [(r, b) for r, b in pairs if r["group"] == group]
         if not g:
