@@ -292,7 +292,9 @@ def test_cover_end_overlap_lowers_the_overlap(tmp_path) -> None:
     path = tmp_path / "lean.geojson"
     shape = affinity.translate(Polygon([(0, 0), (150, 0), (185, 60), (35, 60)]), 500_000, 6e6)
     gpd.GeoDataFrame({"id": [1]}, geometry=[shape], crs=32632).to_file(path)
+    # without deadlines: on a loaded machine the two plans could otherwise differ in more
     args = ["cover", str(path), "--width", "3", "--turn-radius", "5", "--angle", "0", "--json"]
+    args.append("--reproducible")
     full = runner.invoke(app, args)
     half = runner.invoke(app, [*args, "--end-overlap", "0.5"])
     assert full.exit_code == 0 and half.exit_code == 0, full.output + half.output

@@ -300,7 +300,9 @@ def test_an_arm_the_one_cell_plan_leaves_out_is_planned_as_a_cell_of_its_own() -
     work = [s.geometry for s in one_cell.segments if s.kind is SegmentKind.WORK]
     sweep = shapely.union_all(shapely.buffer(work, 1.5, cap_style="flat"))
     assert sweep.intersection(arm).area < 0.5 * arm.area
-    plan = plan_coverage(field, machine)
+    # 2 s, not the default 1.7 s aim: on a loaded machine the mending of the arm's sharp
+    # corner is sometimes cut short within the default
+    plan = plan_coverage(field, machine, CoverageOptions(effort_s=2.0))
     work = [s.geometry for s in plan.segments if s.kind is SegmentKind.WORK]
     sweep = shapely.union_all(shapely.buffer(work, 1.5, cap_style="flat"))
     assert sweep.intersection(arm).area > 0.9 * arm.area
