@@ -291,7 +291,18 @@ def main() -> int:
     return 0
 
 
-_ROW_KEYS = ("name", "group", "status", "coverage", "overlap", "nonworking", "sharp", "time")
+_ROW_KEYS = (
+    "name",
+    "group",
+    "status",
+    "coverage",
+    "bound",
+    "layout",
+    "overlap",
+    "nonworking",
+    "sharp",
+    "time",
+)
 
 
 def _write_rows(path: Path, records: list[dict[str, object]]) -> None:
