@@ -103,6 +103,32 @@ def test_reeds_shepp_no_longer_than_dubins_and_time_symmetric(a: Pose, b: Pose) 
     assert back.length_m == pytest.approx(rs.length_m, rel=1e-9, abs=1e-9)
 
 
+@settings(max_examples=80, deadline=None)
+@given(
+    poses,
+    st.sampled_from([(1, 0, 1), (1, 0, -1), (-1, 0, 1), (-1, 0, -1)]),
+    st.sampled_from([1.0, -1.0]),
+    st.floats(0.02, 0.98),
+    st.floats(0.5, 30.0),
+    st.floats(0.02, 0.98),
+)
+def test_every_driven_csc_word_is_a_reeds_shepp_candidate(start, steers, gear, t, u, v) -> None:
+    # oracle: the word itself, driven from the start (forwards or backwards all along, with a
+    # straight of some length); the closed forms must find exactly it again, whichever
+    # transform of the base formulas it needs. Their domain: arcs under half a turn where both
+    # turn one way (LSL), under a full turn where they turn opposite ways (LSR)
+    turn = math.pi if steers[0] == steers[2] else 2 * math.pi
+    lengths = (R * turn * t, u, R * turn * v)
+    prims = tuple((s, gear * length) for s, length in zip(steers, lengths, strict=True))
+    goal = Curve(start, R, prims).end
+    found = [c.primitives for c in reeds_shepp_candidates(start, goal, R)]
+    assert any(
+        all(a[0] == b[0] and abs(a[1] - b[1]) < 1e-6 for a, b in zip(c, prims, strict=True))
+        for c in found
+        if len(c) == 3
+    )
+
+
 def test_reeds_shepp_known_values() -> None:
     assert reeds_shepp_path(Pose(0, 0, 0), Pose(-7, 0, 0), R).length_m == pytest.approx(7.0)
     # a quarter circle driven backwards

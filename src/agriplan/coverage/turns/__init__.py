@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import replace
 
 from agriplan.coverage.turns.classic import u_or_fishtail
 from agriplan.coverage.turns.curve import Curve, advance, mod2pi, sample_primitives, wrap_angle
@@ -64,13 +65,15 @@ def candidates(start: Pose, goal: Pose, radius_m: float, can_reverse: bool) -> l
     if classic is not None and (classic.label == "u" or can_reverse):
         out.append(classic)
     for curve in dubins_candidates(start, goal, radius_m):
-        out.append(Curve(curve.start, curve.radius_m, curve.primitives, turn_label(curve)))
+        label = turn_label(curve)
+        out.append(curve if label == curve.label else replace(curve, label=label))
     if can_reverse:
         # the forward Reeds-Shepp words are Dubins words already in the list: kept once
         seen = {_shape(c) for c in out}
         for curve in reeds_shepp_candidates(start, goal, radius_m, forward_dubins=False):
-            if _shape(curve) not in seen:
-                seen.add(_shape(curve))
+            shape = _shape(curve)
+            if shape not in seen:
+                seen.add(shape)
                 out.append(curve)
     out.sort(key=_cost)
     return out

@@ -19,7 +19,7 @@ from numba import njit
 from agriplan.coverage.types import Pose
 from agriplan.errors import InvalidInputError
 
-__all__ = ["Curve", "Primitive", "advance", "mod2pi", "wrap_angle"]
+__all__ = ["Curve", "Primitive", "advance", "mod2pi", "mod2pi_compiled", "wrap_angle"]
 
 TWO_PI = 2.0 * math.pi
 
@@ -30,6 +30,13 @@ Primitive = tuple[int, float]
 def mod2pi(angle: float) -> float:
     """Angle in [0, 2 pi)."""
     value = math.fmod(angle, TWO_PI)
+    return value + TWO_PI if value < 0 else value
+
+
+@njit(cache=True, inline="always")
+def mod2pi_compiled(angle: float) -> float:
+    """:func:`mod2pi` for compiled code (numba has no ``math.fmod``)."""
+    value = np.fmod(angle, TWO_PI)
     return value + TWO_PI if value < 0 else value
 
 
