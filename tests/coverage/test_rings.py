@@ -7,7 +7,7 @@ import math
 import pytest
 import shapely
 import shapely.affinity
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from shapely.geometry import LinearRing, LineString, Polygon, box
 
@@ -110,6 +110,10 @@ def test_a_field_pinched_by_a_neck_gets_passes_round_each_part_one_part_after_th
     st.floats(12.0, 20.0),
     st.floats(0.0, math.pi),
 )
+# an obstacle's corner about two offsets and two radii from the border: mitred, the third
+# pass's core ran a spike down to the border's, and the pass came to a point there or merged
+@example(60.0, 45.0, 32.0, 17.0, 1.0)
+@example(60.0, 45.0, 33.0, 16.0, 1.0)
 def test_passes_round_an_obstacle_keep_off_it_and_are_drivable(
     x: float, y: float, length: float, width: float, turn: float
 ) -> None:

@@ -29,6 +29,7 @@ from agriplan.machine import Machine
 __all__ = ["field_rings", "inner_area", "ring_plan"]
 
 _GRID_M = 1e-6  # snap grid of the overlays, metres
+_QUAD_SEGS = 16  # segments a quarter circle round an obstacle's corner
 
 
 def field_rings(region: Polygon, machine: Machine, passes: int) -> list[LineString]:
@@ -51,7 +52,7 @@ def field_rings(region: Polygon, machine: Machine, passes: int) -> list[LineStri
     found: list[tuple[int, Polygon]] = []
     for k in range(passes):
         offset = (k + 0.5) * w
-        core = region.buffer(-(offset + r), join_style="mitre", mitre_limit=10.0)
+        core = _core(region, offset, r)
         level = []
         for piece in polygons_of(core, min_area_m2=1e-9):
             poly = offset_pass(piece, region, r, offset)
@@ -62,6 +63,24 @@ def field_rings(region: Polygon, machine: Machine, passes: int) -> list[LineStri
         found.extend(level)
     nested = _nested_order(found)
     return [LineString(p.exterior.coords) for p in nested] + _obstacle_rings(found, region)
+
+
+def _core(region: Polygon, offset: float, radius: float) -> BaseGeometry:
+    """``region`` shrunk by ``offset + radius``: grown by ``radius`` again it gives the pass at
+    ``offset`` (:func:`~agriplan.coverage.headlands.offset_pass`).
+
+    The border shrinks with mitred corners, which the growth rounds to the turning radius. So
+    do the obstacles' corners on passes nearer than a turning radius, which then swing out past
+    them; a pass at least a turning radius off grows round them on an arc of its own offset,
+    which the machine drives as it is."""
+    mitred = region.buffer(-(offset + radius), join_style="mitre", mitre_limit=10.0)
+    if offset < radius or not region.interiors:
+        return mitred
+    grown = [Polygon(h).buffer(offset + radius, quad_segs=_QUAD_SEGS) for h in region.interiors]
+    return shapely.difference(
+        Polygon(region.exterior).buffer(-(offset + radius), join_style="mitre", mitre_limit=10.0),
+        shapely.union_all(grown),
+    )
 
 
 def _obstacle_rings(found: list[tuple[int, Polygon]], region: Polygon) -> list[LineString]:
