@@ -13,6 +13,8 @@ Lengths metres, areas square metres.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import shapely
 from shapely.geometry import LineString, Polygon
@@ -76,7 +78,9 @@ def _core(region: Polygon, offset: float, radius: float) -> BaseGeometry:
     mitred = region.buffer(-(offset + radius), join_style="mitre", mitre_limit=10.0)
     if offset < radius or not region.interiors:
         return mitred
-    grown = [Polygon(h).buffer(offset + radius, quad_segs=_QUAD_SEGS) for h in region.interiors]
+    # the arcs' chords outside the true arcs (the pass must not come nearer than its offset)
+    reach = (offset + radius) / math.cos(math.pi / (4 * _QUAD_SEGS))
+    grown = [Polygon(h).buffer(reach, quad_segs=_QUAD_SEGS) for h in region.interiors]
     return shapely.difference(
         Polygon(region.exterior).buffer(-(offset + radius), join_style="mitre", mitre_limit=10.0),
         shapely.union_all(grown),
