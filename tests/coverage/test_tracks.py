@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 import shapely
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from shapely.geometry import Polygon, box
 
@@ -75,6 +75,7 @@ def test_a_side_oblique_to_the_tracks_loses_only_its_wedge(
     st.floats(-3.0, 3.0),
     st.sampled_from(list(Remainder)),
 )
+@example(5.0, 1.0, 2.0, 2.0, Remainder.SPREAD)  # two tracks, both moved: onto each other
 def test_moved_tracks_keep_their_order(
     width: float, rows: float, drop_low: float, drop_high: float, rem: Remainder
 ) -> None:

@@ -136,7 +136,9 @@ def layout_tracks(
                 and last > 0
                 and b - a < KEEP_SHARE * (span[1] - span[0])
             ):
-                gap = abs(spans[1 if k == 0 else last - 1][0] - y)
+                # the neighbour where it ends up: the first track may have moved already
+                neighbour = spans[1][0] if k == 0 else (offsets[-1] if offsets else spans[-2][0])
+                gap = abs(neighbour - y)
                 y, a, b = _moved_inward(
                     w_area, cell, (y, a, b), half, 1.0 if k == 0 else -1.0, gap, tiny
                 )
