@@ -19,7 +19,7 @@ from numba import njit
 from agriplan.coverage.types import Pose
 from agriplan.errors import InvalidInputError
 
-__all__ = ["Curve", "Primitive", "advance", "mod2pi", "mod2pi_compiled", "wrap_angle"]
+__all__ = ["Curve", "Primitive", "advance", "mod2pi", "mod2pi_compiled", "pose_pair", "wrap_angle"]
 
 TWO_PI = 2.0 * math.pi
 
@@ -38,6 +38,19 @@ def mod2pi_compiled(angle: float) -> float:
     """:func:`mod2pi` for compiled code (numba has no ``math.fmod``)."""
     value = np.fmod(angle, TWO_PI)
     return value + TWO_PI if value < 0 else value
+
+
+def pose_pair(start: Pose, goal: Pose, radius: float) -> tuple[float, ...]:
+    """``start``, ``goal`` and the radius as the seven floats compiled solvers take."""
+    return (
+        float(start.x),
+        float(start.y),
+        float(start.heading),
+        float(goal.x),
+        float(goal.y),
+        float(goal.heading),
+        float(radius),
+    )
 
 
 def wrap_angle(angle: float) -> float:

@@ -14,7 +14,7 @@ import numpy as np
 import numpy.typing as npt
 from numba import njit
 
-from agriplan.coverage.turns.curve import Curve, mod2pi_compiled
+from agriplan.coverage.turns.curve import Curve, mod2pi_compiled, pose_pair
 from agriplan.coverage.types import Pose
 
 __all__ = ["dubins_candidates", "dubins_path"]
@@ -128,15 +128,7 @@ def dubins_candidates(start: Pose, goal: Pose, radius_m: float) -> list[Curve]:
     """
     if radius_m <= 0:
         raise ValueError("Dubins curves need a turning radius > 0")
-    table = _words(
-        float(start.x),
-        float(start.y),
-        float(start.heading),
-        float(goal.x),
-        float(goal.y),
-        float(goal.heading),
-        float(radius_m),
-    ).tolist()
+    table = _words(*pose_pair(start, goal, radius_m)).tolist()
     found = [(abs(t) + abs(p) + abs(q), k, t, p, q) for k, (t, p, q, ok) in enumerate(table) if ok]
     found.sort(key=lambda row: row[0])  # stable: words of one length keep their order
     curves = []

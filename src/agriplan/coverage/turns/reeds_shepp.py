@@ -16,7 +16,7 @@ import numpy as np
 import numpy.typing as npt
 from numba import njit
 
-from agriplan.coverage.turns.curve import Curve, mod2pi_compiled
+from agriplan.coverage.turns.curve import Curve, mod2pi_compiled, pose_pair
 from agriplan.coverage.types import Pose
 
 __all__ = ["reeds_shepp_candidates", "reeds_shepp_path"]
@@ -162,15 +162,7 @@ def reeds_shepp_candidates(
     """
     if radius_m <= 0:
         raise ValueError("Reeds-Shepp curves need a turning radius > 0")
-    table = _words(
-        float(start.x),
-        float(start.y),
-        float(start.heading),
-        float(goal.x),
-        float(goal.y),
-        float(goal.heading),
-        float(radius_m),
-    )
+    table = _words(*pose_pair(start, goal, radius_m))
     found: list[tuple[float, Curve]] = []
     for a, b, c, ta, tb, tc, _ in table[table[:, 6] > 0].tolist():
         prims = ((int(a), ta), (int(b), tb), (int(c), tc))
