@@ -75,16 +75,15 @@ def _core(region: Polygon, offset: float, radius: float) -> BaseGeometry:
     do the obstacles' corners on passes nearer than a turning radius, which then swing out past
     them; a pass at least a turning radius off grows round them on an arc of its own offset,
     which the machine drives as it is."""
-    mitred = region.buffer(-(offset + radius), join_style="mitre", mitre_limit=10.0)
     if offset < radius or not region.interiors:
-        return mitred
+        return region.buffer(-(offset + radius), join_style="mitre", mitre_limit=10.0)
+    border = Polygon(region.exterior).buffer(
+        -(offset + radius), join_style="mitre", mitre_limit=10.0
+    )
     # the arcs' chords outside the true arcs (the pass must not come nearer than its offset)
     reach = (offset + radius) / math.cos(math.pi / (4 * _QUAD_SEGS))
     grown = [Polygon(h).buffer(reach, quad_segs=_QUAD_SEGS) for h in region.interiors]
-    return shapely.difference(
-        Polygon(region.exterior).buffer(-(offset + radius), join_style="mitre", mitre_limit=10.0),
-        shapely.union_all(grown),
-    )
+    return shapely.difference(border, shapely.union_all(grown))
 
 
 def _obstacle_rings(found: list[tuple[int, Polygon]], region: Polygon) -> list[LineString]:
