@@ -19,7 +19,16 @@ from numba import njit
 from agriplan.coverage.types import Pose
 from agriplan.errors import InvalidInputError
 
-__all__ = ["Curve", "Primitive", "advance", "mod2pi", "mod2pi_compiled", "pose_pair", "wrap_angle"]
+__all__ = [
+    "Curve",
+    "Primitive",
+    "advance",
+    "advance_compiled",
+    "mod2pi",
+    "mod2pi_compiled",
+    "pose_pair",
+    "wrap_angle",
+]
 
 TWO_PI = 2.0 * math.pi
 
@@ -239,16 +248,23 @@ def _pose_into(
     s: float,
     radius: float,
 ) -> None:
-    """``out[row]`` = the pose ``s`` metres along a primitive from (x, y, th): :func:`advance`."""
+    """``out[row]`` = the pose ``s`` metres along a primitive from (x, y, th)."""
+    out[row, 0], out[row, 1], out[row, 2] = advance_compiled(x, y, th, steer, s, radius)
+
+
+@njit(cache=True, inline="always")
+def advance_compiled(
+    x: float, y: float, th: float, steer: int, s: float, radius: float
+) -> tuple[float, float, float]:
+    """:func:`advance` for compiled code: the pose ``s`` metres along a primitive from
+    (x, y, th)."""
     if steer == 0 or radius <= 0:
         if steer != 0:  # turning on the spot
-            out[row, 0], out[row, 1], out[row, 2] = x, y, th + steer * s
-        else:
-            out[row, 0] = x + s * math.cos(th)
-            out[row, 1] = y + s * math.sin(th)
-            out[row, 2] = th
-    else:
-        th2 = th + steer * s / radius
-        out[row, 0] = x + steer * radius * (math.sin(th2) - math.sin(th))
-        out[row, 1] = y - steer * radius * (math.cos(th2) - math.cos(th))
-        out[row, 2] = th2
+            return x, y, th + steer * s
+        return x + s * math.cos(th), y + s * math.sin(th), th
+    th2 = th + steer * s / radius
+    return (
+        x + steer * radius * (math.sin(th2) - math.sin(th)),
+        y - steer * radius * (math.cos(th2) - math.cos(th)),
+        th2,
+    )

@@ -14,7 +14,7 @@ import numpy as np
 import numpy.typing as npt
 from numba import njit
 
-from agriplan.coverage.turns.curve import Curve, mod2pi_compiled, pose_pair
+from agriplan.coverage.turns.curve import Curve, advance_compiled, mod2pi_compiled, pose_pair
 from agriplan.coverage.types import Pose
 
 __all__ = ["dubins_candidates", "dubins_path"]
@@ -92,15 +92,8 @@ def _words(
         for j in range(3):
             steer = _STEER_TABLE[k, j]
             value = out[k, j] if (j == 1 and steer == 0) else _snap(out[k, j])
-            length = value * radius
-            out[k, j] = length
-            if steer == 0:
-                x, y = x + length * math.cos(h), y + length * math.sin(h)
-            else:
-                h2 = h + steer * length / radius
-                x = x + steer * radius * (math.sin(h2) - math.sin(h))
-                y = y - steer * radius * (math.cos(h2) - math.cos(h))
-                h = h2
+            out[k, j] = value * radius
+            x, y, h = advance_compiled(x, y, h, steer, out[k, j], radius)
         err = math.hypot(x - x1, y - y1) / max(radius, 1.0)
         herr = abs(mod2pi_compiled(h - h1 + math.pi) - math.pi)
         if not (err < _END_TOL * 1e3 and herr < 1e-6):

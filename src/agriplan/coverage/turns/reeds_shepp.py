@@ -16,7 +16,7 @@ import numpy as np
 import numpy.typing as npt
 from numba import njit
 
-from agriplan.coverage.turns.curve import Curve, mod2pi_compiled, pose_pair
+from agriplan.coverage.turns.curve import Curve, advance_compiled, mod2pi_compiled, pose_pair
 from agriplan.coverage.types import Pose
 
 __all__ = ["reeds_shepp_candidates", "reeds_shepp_path"]
@@ -112,16 +112,11 @@ def _words(
                             lengths = [lengths[2], lengths[1], lengths[0]]
                         xe, ye, he = x0, y0, h0
                         for j in range(3):
-                            length = lengths[j] * radius
                             out[row, j] = steers[j]
-                            out[row, 3 + j] = length
-                            if steers[j] == 0:
-                                xe, ye = xe + length * math.cos(he), ye + length * math.sin(he)
-                            else:
-                                h2 = he + steers[j] * length / radius
-                                xe = xe + steers[j] * radius * (math.sin(h2) - math.sin(he))
-                                ye = ye - steers[j] * radius * (math.cos(h2) - math.cos(he))
-                                he = h2
+                            out[row, 3 + j] = lengths[j] * radius
+                            xe, ye, he = advance_compiled(
+                                xe, ye, he, steers[j], out[row, 3 + j], radius
+                            )
                         hit = math.hypot(xe - x1, ye - y1) < 1e-6 * max(1.0, radius)
                         aligned = abs(mod2pi_compiled(he - h1 + math.pi) - math.pi) < 1e-6
                         out[row, 6] = 1.0 if hit and aligned else 0.0
