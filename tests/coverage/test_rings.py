@@ -263,6 +263,25 @@ def test_passes_keep_their_offset_next_to_rounded_concave_corners() -> None:
     assert outside_area(plan) < 0.5
 
 
+@pytest.mark.parametrize("bend_m", [0.5, 1.0, 2.0])
+def test_passes_round_a_finely_drawn_tight_concave_bend_as_a_corner(bend_m: float) -> None:
+    # an L whose inner corner is a quarter circle of radius bend_m drawn with 64 chords: the
+    # outer pass followed it on radius bend_m + w/2 (under R), yet no vertex turned enough
+    # to be seen as a corner (a register parcel's border drawn like this kept a sharp corner)
+    ell = box(0, 0, 120, 50).union(box(0, 0, 50, 120))
+    notch = box(50, 50, 50 + bend_m, 50 + bend_m).difference(
+        shapely.Point(50 + bend_m, 50 + bend_m).buffer(bend_m, quad_segs=64)
+    )
+    field = ell.union(notch)
+    field = Polygon(field.exterior)
+    assert len(field.exterior.coords) > 60  # the bend is drawn finely
+    rings = field_rings(field, FORWARD, 3)
+    assert rings
+    for ring in rings:
+        assert sharp_corners([_as_segment(ring)], FORWARD.turn_radius_m) == []
+        assert ring.distance(field.exterior) > 1.5 - 0.005
+
+
 def test_the_rings_are_worked_one_after_another_and_end_where_the_work_inside_starts() -> None:
     field = box(0, 0, 120, 80)
     rings = field_rings(field, FORWARD, 3)

@@ -184,6 +184,7 @@ def _cut_angle(radius: float) -> float:
 
 _VERTEX_M = 0.01  # how near the border the reflex vertex behind a concave corner must be
 _MIN_HALF_COS = 0.15  # corners turning more (163 degrees) keep the disc through them
+_ARC_SAG_SHARE = 0.9  # of the sag at which chords of an arc of radius R turn as a kink does
 _DIP_M = 0.1  # least depth by which a disc rounding a concave corner crosses the pass, metres
 
 
@@ -206,9 +207,10 @@ def rounded_pass(
     discs: list[Polygon] = []
     tips: list[Polygon] = []
     for ring in (grown.exterior, *grown.interiors):
-        ring_discs, ring_tips = _corner_discs(np.asarray(ring.coords)[:-1], radius, offset, region)
-        discs.extend(ring_discs)
-        tips.extend(ring_tips)
+        for xy, concave in _concave_corners(ring, radius):
+            ring_discs, ring_tips = _corner_discs(xy, concave, radius, offset, region)
+            discs.extend(ring_discs)
+            tips.extend(ring_tips)
     if not discs:
         return grown
     frame = shapely.box(*grown.buffer(3 * radius).bounds)
@@ -244,22 +246,53 @@ def _unzigzagged(ring: LinearRing) -> np.ndarray:
     return xy[keep]
 
 
-def _corner_discs(
-    xy: np.ndarray, radius: float, offset: float | None, region: Polygon | None
-) -> tuple[list[Polygon], list[Polygon]]:
-    """The discs rounding the concave corners of one ring ``xy`` of a pass (the polygon on its
-    left), and the tips the pass cuts where a disc hugs a reflex vertex (:func:`_hugging`)."""
-    if len(xy) < 3:
-        return [], []
+def _turns(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Turn at each vertex of a closed ring ``xy`` (negative: a right turn, a concave corner
+    of the polygon on its left), and the edges coming in and going out."""
     d_in = xy - np.roll(xy, 1, axis=0)
     d_out = np.roll(xy, -1, axis=0) - xy
     cross = d_in[:, 0] * d_out[:, 1] - d_in[:, 1] * d_out[:, 0]
-    dot = (d_in * d_out).sum(axis=1)
-    turn = np.arctan2(cross, dot)  # negative: a right turn, a concave corner
-    # a kink the machine drives by cutting it within the guidance tolerance needs no disc
-    concave = np.nonzero(turn < -0.5 * _cut_angle(radius))[0]
-    if len(concave) == 0:
-        return [], []
+    return np.arctan2(cross, (d_in * d_out).sum(axis=1)), d_in, d_out
+
+
+def _concave_corners(ring: LinearRing, radius: float) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The concave corners of a pass's ring that need rounding: ``(xy, indices)`` pairs.
+
+    A kink that the machine drives by cutting it within the guidance tolerance needs none. A
+    concave arc tighter than the turning radius, sampled so finely that no vertex turns by
+    that much, is found on the ring's chords instead (the ring simplified by the sag at which
+    chords of an arc of radius R would turn that much): a chord vertex turning more than its
+    chords' length allows at radius R."""
+    xy = np.asarray(ring.coords)[:-1]
+    if len(xy) < 3:
+        return []
+    least = 0.5 * _cut_angle(radius)
+    turn = _turns(xy)[0]
+    kinks = turn < -least
+    out = [(xy, np.nonzero(kinks)[0])]
+    sag = radius * (1.0 - math.cos(0.5 * least)) * _ARC_SAG_SHARE
+    chords = np.asarray(shapely.simplify(ring, sag, preserve_topology=False).coords)[:-1]
+    if len(chords) >= 3:
+        c_turn, c_in, c_out = _turns(chords)
+        mean = 0.5 * (np.hypot(*c_in.T) + np.hypot(*c_out.T))
+        tight = (c_turn < -least) & (-c_turn * radius > mean)
+        known = {tuple(p) for p in xy[kinks]}
+        tight &= np.array([tuple(p) not in known for p in chords])
+        out.append((chords, np.nonzero(tight)[0]))
+    return [(pts, idx) for pts, idx in out if len(idx)]
+
+
+def _corner_discs(
+    xy: np.ndarray,
+    concave: np.ndarray,
+    radius: float,
+    offset: float | None,
+    region: Polygon | None,
+) -> tuple[list[Polygon], list[Polygon]]:
+    """The discs rounding the concave corners ``xy[concave]`` of one ring ``xy`` of a pass (the
+    polygon on its left), and the tips the pass cuts where a disc hugs a reflex vertex
+    (:func:`_hugging`)."""
+    turn, d_in, d_out = _turns(xy)
     u_in = d_in[concave] / np.hypot(*d_in[concave].T)[:, None]
     u_out = d_out[concave] / np.hypot(*d_out[concave].T)[:, None]
     # the bisector pointing out of the polygon: between the right normals of both edges
