@@ -177,6 +177,43 @@ def test_make_drivable_gives_up_the_work_that_leads_into_a_dead_end() -> None:
     _assert_joined_and_clear(fixed, tg, (5, 5), (5, 35))
 
 
+@pytest.mark.parametrize("dead_end_first", [True, False])
+def test_a_route_free_to_start_or_end_elsewhere_gives_up_the_work_in_a_dead_end_there(
+    dead_end_first: bool,
+) -> None:
+    from shapely.geometry import box
+
+    from agriplan.coverage.driving import make_drivable, reverse_segments, transit_segments
+    from agriplan.coverage.transit import transit_graph
+    from agriplan.machine import Machine
+
+    # the route starts with a track into a 6 m wide dead-end corridor (or, driven the other
+    # way, ends with one out of it): the turn at the corridor's end cannot be driven
+    region = box(0, 0, 60, 40).union(box(60, 17, 100, 23))
+    tg = transit_graph(region, 1.5)
+    machine = Machine(3.0, 5.0)
+    tracks = [
+        _work([(62, 18.5), (98, 18.5)], 0.0, 0),
+        _work([(98, 21.5), (62, 21.5)], math.pi, 1),
+        _work([(50, 35), (5, 35)], math.pi, 2),
+    ]
+    route = [tracks[0]]
+    for a, b in itertools.pairwise(tracks):
+        route += [*transit_segments(tg, a.end, b.start, machine, 0.5), b]
+    free = (True, False)
+    if not dead_end_first:
+        route, free = list(reverse_segments(route)), (False, True)
+    assert sharp_corners(route, 5.0)
+    # bound to its start and end, the route can give up neither track beside the dead end
+    assert sharp_corners(make_drivable(route, tg, machine, 0.5), 5.0)
+    fixed = make_drivable(route, tg, machine, 0.5, free_ends=free)
+    assert sharp_corners(fixed, 5.0) == []
+    worked = [s.track for s in fixed if s.kind is SegmentKind.WORK]
+    assert worked == ([1, 2] if dead_end_first else [2, 1])
+    for a, b in itertools.pairwise(fixed):
+        assert math.dist(a.geometry.coords[-1], b.geometry.coords[0]) < 1e-6
+
+
 def test_a_narrow_neck_planned_across_is_planned_lengthwise_instead() -> None:
     from shapely.geometry import box
 

@@ -185,7 +185,8 @@ def _warnings(row: BatchRow) -> list[str]:
     if m.get("sharp_corners"):
         out.append(
             f"{m['sharp_corners']} sharp corner(s) where no manoeuvre of the turning radius "
-            "fits: the route changes heading on the spot there"
+            "fits: the route changes heading on the spot there (reversing, or a smaller "
+            "turning radius, lets the planner drive more of them)"
         )
     if m.get("skipped_area_m2", 0.0) >= 1.0:
         out.append(

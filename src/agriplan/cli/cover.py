@@ -242,10 +242,11 @@ def cover(
     )
     sharp = m.sharp_corners
     if sharp:
+        remedy = "a smaller turning radius" if machine.can_reverse else "--reverse, or a smaller R,"
         con.print(
             f"  [yellow]warning[/]: {sharp} sharp corner(s) where no manoeuvre of radius "
             f"{machine.turn_radius_m:g} m fits: the route changes heading on the spot there "
-            "(kind sharp_corner in the GeoJSON)"
+            f"(kind sharp_corner in the GeoJSON); {remedy} lets the planner drive more of them"
         )
     skipped = getattr(m, "skipped_area_m2", 0.0)
     if skipped >= 1.0:

@@ -232,6 +232,8 @@ def make_drivable(
     machine: Machine,
     step: float,
     budget_s: float = math.inf,
+    *,
+    free_ends: tuple[bool, bool] = (False, False),
 ) -> list[Segment]:
     """The route with the sharp corners of its manoeuvres and transits driven out, working a
     little less where that is what it takes.
@@ -241,13 +243,16 @@ def make_drivable(
     earlier on the work before it and/or lowered later on the work after it, as little as
     gives a drivable connection (:func:`_drivable_run`). Where none does, the work that leads
     into the dead end is given up: up to :data:`MAX_DROPPED` consecutive work segments around
-    the run and :data:`MAX_DROPPED_M` metres, the fewest metres first (never the route's first
-    or last work), joined by a drivable transit. A run none of that mends stays as it was (and
-    is counted in the metrics), and so do the runs not reached within ``budget_s`` seconds.
-    Kinks inside work segments are left as they are.
+    the run and :data:`MAX_DROPPED_M` metres, the fewest metres first, joined by a drivable
+    transit; the route's first (last) work is given up only where ``free_ends[0]``
+    (``free_ends[1]``) says the route may start (end) elsewhere, and it then starts (ends)
+    with the work after (before) the run; at each end that happens once. A run none of that
+    mends stays as it was (and is counted in the metrics), and so do the runs not reached
+    within ``budget_s`` seconds. Kinks inside work segments are left as they are.
     """
     deadline = time.perf_counter() + budget_s
     out = list(segments)
+    ends = free_ends
     hopeless: set[tuple[float, ...]] = set()
     while time.perf_counter() <= deadline:
         runs = [
@@ -263,8 +268,10 @@ def make_drivable(
             if fix is not None:
                 out[lo - (before is not None) : hi + 1 + (after is not None)] = fix
                 continue
-            shorter = _dropped_work(out, lo, tg, machine, step, deadline)
+            shorter = _dropped_work(out, lo, tg, machine, step, deadline, ends)
             if shorter is not None:
+                # work is given up at a free end once (MAX_DROPPED_M at most), not again
+                ends = (ends[0] and shorter[0] is out[0], ends[1] and shorter[-1] is out[-1])
                 out, dropped = shorter, True
                 break  # indices moved: find the runs again
             hopeless.add(_key(out, (lo, hi)))
@@ -309,21 +316,30 @@ def _dropped_work(
     machine: Machine,
     step: float,
     deadline: float,
+    free_ends: tuple[bool, bool],
 ) -> list[Segment] | None:
     """The route without the fewest metres of work around the run of non-work segments that
-    starts at ``out[lo]`` whose removal gives a drivable connection across, or None."""
+    starts at ``out[lo]`` whose removal gives a drivable connection across, or None; at a
+    free end (``free_ends``: start, end) the route may instead start after, or end before,
+    the work given up."""
     work = [i for i, s in enumerate(out) if s.kind is SegmentKind.WORK]
     p = sum(1 for i in work if i < lo)  # position in ``work`` of the work just after the run
-    # work stays on both sides: the route keeps its first and last work (and their headings)
+    first = 0 if free_ends[0] else 1  # the first work that may be given up ...
+    last = len(work) - (1 if free_ends[1] else 2)  # ... and the last
     windows = [
         (i, j)
-        for i in range(max(1, p - MAX_DROPPED), p + 1)
-        for j in range(max(i, p - 1), min(i + MAX_DROPPED, len(work) - 1))
+        for i in range(max(first, p - MAX_DROPPED), p + 1)
+        for j in range(max(i, p - 1), min(i + MAX_DROPPED, last + 1))
+        if j - i + 1 < len(work)  # some work stays
     ]
     lost = {ij: sum(out[work[k]].length_m for k in range(ij[0], ij[1] + 1)) for ij in windows}
     for i, j in sorted((ij for ij in windows if lost[ij] <= MAX_DROPPED_M), key=lost.__getitem__):
         if time.perf_counter() > deadline:
             return None
+        if i == 0:
+            return out[work[j + 1] :]
+        if j == len(work) - 1:
+            return out[: work[i - 1] + 1]
         before, after = out[work[i - 1]], out[work[j + 1]]
         fix = _joined(before, after, tg, machine, step)
         if fix is not None:

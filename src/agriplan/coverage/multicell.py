@@ -838,7 +838,8 @@ def plan_multicell(
     repaired = int(counts.get("repaired", 0))
     skipped = float(counts.get("skipped", 0.0))
     mending = mending_budget(t0 + MENDING_SHARE * effort_s)
-    segments = make_drivable(segments, tg, machine, step, budget_s=mending)
+    free_ends = (options.entry is None, options.exit is None)
+    segments = make_drivable(segments, tg, machine, step, budget_s=mending, free_ends=free_ends)
     if options.mop_up or (options.mop_up is None and len(chosen) > 1):
         segments = mop_up(
             segments,
