@@ -16,7 +16,7 @@ from agriplan.coverage.drivable import sharp_corners
 from agriplan.coverage.metrics import robust_union, swept_area
 from agriplan.coverage.multicell import plan_multicell
 from agriplan.coverage.strip import long_sides, plan_strip_cell, strip_tracks
-from agriplan.coverage.types import CoverageOptions, SegmentKind, Strategy
+from agriplan.coverage.types import CoverageOptions, Segment, SegmentKind, Strategy
 from agriplan.errors import InvalidInputError
 from agriplan.geo import Field
 from agriplan.machine import Machine
@@ -146,3 +146,23 @@ def test_cells_without_two_facing_sides_give_no_strip() -> None:
 def test_strip_is_not_a_track_order_a_user_can_force() -> None:
     with pytest.raises(InvalidInputError, match="strip"):
         CoverageOptions(ordering="strip")
+
+
+def test_tracks_are_cut_where_the_walls_round_the_strips_ends() -> None:
+    # a bent strip 8 m wide with round ends (a sliver left inside a field's headland passes):
+    # near each end the walls follow the round cap, and the tracks bent with them, turning
+    # faster than R allows where they met their straight run-out
+    axis = shapely.LineString([(0, 0), (40, 0), (79, 7), (117, 20)])
+    strip = axis.buffer(4.0, quad_segs=16)
+    bent = strip_tracks(strip, strip, 3.0)
+    assert any(sharp_corners([_work(t)], 5.0) for t in bent)
+    tracks = strip_tracks(strip, strip, 3.0, 5.0)
+    assert len(tracks) == len(bent)
+    for track, whole in zip(tracks, bent, strict=True):
+        assert sharp_corners([_work(track)], 5.0) == []
+        assert whole.buffer(1e-6).covers(track)  # a piece of the same track ...
+        assert track.length >= 0.8 * whole.length  # ... losing only its bent end
+
+
+def _work(line: shapely.LineString) -> Segment:
+    return Segment(SegmentKind.WORK, line, 0.0, 0.0, True)

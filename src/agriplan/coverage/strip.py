@@ -11,16 +11,26 @@ Lengths metres, angles radians.
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
-from shapely.geometry import LineString, Polygon
+import shapely.ops
+from shapely.geometry import LineString, Point, Polygon
 from shapely.geometry.polygon import orient
 
 from agriplan.coverage.curved import drive_tracks, plan_cost
+from agriplan.coverage.drivable import sharp_corners
 from agriplan.coverage.shuttle import long_axis
 from agriplan.coverage.transit import TransitGraph
-from agriplan.coverage.types import CellPlan, CoverageOptions, Strategy, TrackRole
+from agriplan.coverage.types import (
+    CellPlan,
+    CoverageOptions,
+    Segment,
+    SegmentKind,
+    Strategy,
+    TrackRole,
+)
 from agriplan.machine import Machine
 
 __all__ = ["ALONG_RAD", "long_sides", "plan_strip_cell", "strip_tracks"]
@@ -34,6 +44,8 @@ arcs pass inside them), metres."""
 QUAD_SEGS = 64
 """Chords per quarter circle of the offset curves and insets (their sag stays under 0.1 mm for
 a half width of 1.5 m)."""
+MAX_CUTS = 4
+"""Most times a track is cut at a sharp corner before it is kept as it is."""
 
 
 def long_sides(cell: Polygon) -> tuple[LineString, ...]:
@@ -63,7 +75,9 @@ def long_sides(cell: Polygon) -> tuple[LineString, ...]:
     return tuple(sorted(sides, key=lambda s: -s.length))
 
 
-def strip_tracks(cell: Polygon, region: Polygon, width_m: float) -> tuple[LineString, ...]:
+def strip_tracks(
+    cell: Polygon, region: Polygon, width_m: float, turn_radius_m: float = 0.0
+) -> tuple[LineString, ...]:
     """Tracks between the strip's longest side and the longest one facing it across the strip
     (:func:`long_sides`), the first side's first.
 
@@ -71,7 +85,8 @@ def strip_tracks(cell: Polygon, region: Polygon, width_m: float) -> tuple[LineSt
     spread evenly between them, as few as leave no gap wider than ``width_m`` where the strip
     is widest, so every track bends as the sides do. Tracks are carried on straight to the
     strip's ends and clipped to the cell kept half a width inside ``region`` (the longest piece
-    of each is kept).
+    of each is kept). With ``turn_radius_m``, a track that bends faster than that radius allows
+    (where the sides round the strip's ends) is cut there (:func:`_drivable`).
     """
     axis = long_axis(cell)
     u_dir = np.array([math.cos(axis), math.sin(axis)])
@@ -105,8 +120,25 @@ def strip_tracks(cell: Polygon, region: Polygon, width_m: float) -> tuple[LineSt
         lines = [g for g in getattr(piece, "geoms", [piece]) if isinstance(g, LineString)]
         lines = [g for g in lines if g.length > width_m]
         if lines:
-            out.append(max(lines, key=lambda g: g.length))
+            track = _drivable(max(lines, key=lambda g: g.length), turn_radius_m)
+            if track.length > width_m:
+                out.append(track)
     return tuple(out)
+
+
+def _drivable(line: LineString, turn_radius_m: float) -> LineString:
+    """The longest piece of ``line`` between its sharp corners
+    (:func:`agriplan.coverage.drivable.sharp_corners`), which a machine of turning radius
+    ``turn_radius_m`` follows as it is; ``line`` itself for a radius of 0."""
+    for _ in range(MAX_CUTS):
+        work = Segment(SegmentKind.WORK, line, 0.0, 0.0, True)
+        corners = sharp_corners([work], turn_radius_m)
+        if not corners:
+            break
+        cuts = sorted(line.project(Point(x, y)) for x, y, _ in corners)
+        a, b = max(itertools.pairwise([0.0, *cuts, line.length]), key=lambda ab: ab[1] - ab[0])
+        line = shapely.ops.substring(line, a, b)
+    return line
 
 
 def _facing_sides(
@@ -155,7 +187,7 @@ def plan_strip_cell(
     """The cell worked along its length (:func:`strip_tracks`) in boustrophedon order, turns
     and transits anywhere in ``region`` (``tg`` its transit graph); None when no track comes
     out."""
-    tracks = strip_tracks(cell, region, machine.width_m)
+    tracks = strip_tracks(cell, region, machine.width_m, machine.turn_radius_m)
     if not tracks:
         return None
     items = [
