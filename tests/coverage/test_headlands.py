@@ -152,3 +152,18 @@ def test_passes_cut_a_reflex_corner_as_close_as_their_offset(turn_deg: float) ->
     # corner with an arc of R that comes as close: a disc through the corner of its offset
     # would keep it offset / cos(turn / 2) away (2.1 m at a right angle)
     assert rings[0].distance(Point(vertex)) < 1.5 + 0.05
+
+
+@pytest.mark.parametrize("start", range(6))
+def test_zigzags_are_dropped_from_a_pass_wherever_its_ring_starts(start: int) -> None:
+    # two vertices 1 cm apart: wherever the ring starts (on one of them, they meet where it
+    # closes), one is dropped, so no piece of the pass is shorter than the zigzag threshold
+    from shapely.geometry import LinearRing
+
+    from agriplan.coverage.headlands import _unzigzagged
+
+    pts = [(0.0, 0.0), (60.0, 0.0), (60.0, 40.0), (30.0, 40.0), (29.99, 40.0), (0.0, 40.0)]
+    kept = _unzigzagged(LinearRing(pts[start:] + pts[:start]))
+    assert len(kept) == 5
+    closed = np.vstack([kept, kept[:1]])
+    assert np.hypot(*np.diff(closed, axis=0).T).min() >= 0.05

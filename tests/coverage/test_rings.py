@@ -282,6 +282,24 @@ def test_passes_round_a_finely_drawn_tight_concave_bend_as_a_corner(bend_m: floa
         assert ring.distance(field.exterior) > 1.5 - 0.005
 
 
+@pytest.mark.parametrize(("gap_m", "turn_deg"), [(12.0, 0.0), (12.0, 10.0), (18.0, 10.0)])
+def test_passes_between_the_border_and_a_near_obstacle_are_not_pinched(
+    gap_m: float, turn_deg: float
+) -> None:
+    # a pentagonal obstacle gap_m from the border: the passes along the border and round the
+    # obstacle at the same offset are under two turning radii apart; the rounding of one
+    # pinched the other (a register parcel's border pass kept two sharp corners there)
+    centre = (gap_m + 7.0, 40.0)
+    angles = [math.radians(turn_deg + 72.0 * k) for k in range(5)]
+    pond = Polygon([(centre[0] + 7 * math.cos(a), centre[1] + 7 * math.sin(a)) for a in angles])
+    field = Polygon(box(0, 0, 100, 80).exterior, [pond.exterior])
+    rings = field_rings(field, FORWARD, 3)
+    assert len(rings) >= 4  # passes along the border and round the obstacle
+    for ring in rings:
+        assert sharp_corners([_as_segment(ring)], FORWARD.turn_radius_m) == []
+        assert shapely.buffer(ring, 1.5, cap_style="flat").difference(field).area < 1e-3
+
+
 def test_the_rings_are_worked_one_after_another_and_end_where_the_work_inside_starts() -> None:
     field = box(0, 0, 120, 80)
     rings = field_rings(field, FORWARD, 3)

@@ -23,6 +23,7 @@ import numpy as np
 import shapely
 import shapely.errors
 from shapely.geometry import LinearRing, LineString, MultiPolygon, Polygon
+from shapely.geometry.base import BaseGeometry
 from shapely.geometry.polygon import orient
 
 from agriplan.coverage.drivable import DRIVE_TOLERANCE_M
@@ -204,25 +205,24 @@ def rounded_pass(
     ring (the obstacle's convex corners) are rounded the same way, so the pass round the
     obstacle swings out past each corner of it."""
     grown = orient(largest_polygon(core.buffer(radius, quad_segs=_RING_RESOLUTION)), 1.0)
-    discs: list[Polygon] = []
-    tips: list[Polygon] = []
-    for ring in (grown.exterior, *grown.interiors):
+    frame = shapely.box(*grown.buffer(3 * radius).bounds)
+    # each ring's side of the outside (beyond the border, inside a hole) is rounded on its
+    # own: closed together, two sides less than two radii apart would pinch the pass between
+    sides = [frame.difference(Polygon(grown.exterior)), *map(Polygon, grown.interiors)]
+    closed_sides = []
+    rounding = False
+    for ring, side in zip((grown.exterior, *grown.interiors), sides, strict=True):
+        discs: list[Polygon] = []
+        tips: list[Polygon] = []
         for xy, concave in _concave_corners(ring, radius):
             ring_discs, ring_tips = _corner_discs(xy, concave, radius, offset, region)
             discs.extend(ring_discs)
             tips.extend(ring_tips)
-    if not discs:
+        rounding = rounding or bool(discs)
+        closed_sides.append(_rounded_side(side, discs, tips, radius) if discs else side)
+    if not rounding:
         return grown
-    frame = shapely.box(*grown.buffer(3 * radius).bounds)
-    outside = frame.difference(grown)
-    if tips:
-        # on the snap grid: a tip's leg along a hole's edge leaves a sliver that makes the
-        # plain difference invalid, and the union below would drop part of a disc
-        outside = shapely.make_valid(_overlay(shapely.difference, outside, shapely.union_all(tips)))
-    outside = shapely.union_all([outside, *discs], grid_size=_GRID_M)
-    closed = outside.buffer(radius, quad_segs=_RING_RESOLUTION).buffer(
-        -radius, quad_segs=_RING_RESOLUTION
-    )
+    closed = shapely.union_all(closed_sides, grid_size=_GRID_M)
     rounded = largest_polygon(_overlay(shapely.difference, frame, closed))
     if rounded.is_empty:
         return rounded
@@ -236,13 +236,31 @@ def rounded_pass(
     return largest_polygon(clean if clean.is_valid else shapely.make_valid(clean))
 
 
+def _rounded_side(
+    side: BaseGeometry, discs: list[Polygon], tips: list[Polygon], radius: float
+) -> BaseGeometry:
+    """One side of a pass's outside with the tips it cuts taken off, its discs added, and
+    closed by ``radius`` (the corners where a disc meets the pass's edge rounded)."""
+    if tips:
+        # on the snap grid: a tip's leg along a hole's edge leaves a sliver that makes the
+        # plain difference invalid, and the union below would drop part of a disc
+        side = shapely.make_valid(_overlay(shapely.difference, side, shapely.union_all(tips)))
+    side = shapely.union_all([side, *discs], grid_size=_GRID_M)
+    return side.buffer(radius, quad_segs=_RING_RESOLUTION).buffer(
+        -radius, quad_segs=_RING_RESOLUTION
+    )
+
+
 def _unzigzagged(ring: LinearRing) -> np.ndarray:
-    """The ring's vertices without those closer than :data:`_ZIGZAG_M` to the last kept."""
+    """The ring's vertices without those closer than :data:`_ZIGZAG_M` to the last kept (the
+    ring closes on its first vertex, so the last kept are also that far from it)."""
     xy = np.asarray(ring.coords)[:-1]
     keep = [0]
     for i in range(1, len(xy)):
         if math.hypot(*(xy[i] - xy[keep[-1]])) >= _ZIGZAG_M:
             keep.append(i)
+    while len(keep) > 1 and math.hypot(*(xy[keep[-1]] - xy[0])) < _ZIGZAG_M:
+        keep.pop()
     return xy[keep]
 
 
