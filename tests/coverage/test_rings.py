@@ -7,7 +7,7 @@ import math
 import pytest
 import shapely
 import shapely.affinity
-from hypothesis import HealthCheck, example, given, settings
+from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 from shapely.geometry import LinearRing, LineString, Polygon, box
 
@@ -144,6 +144,42 @@ def test_passes_round_an_obstacle_keep_off_it_and_are_drivable(
         strips = shapely.union_all([r.buffer(1.5, cap_style="flat") for r in around])
         assert part.intersection(strips).area < 1e-3
         assert part.intersection(obstacle).area < 1e-6
+
+
+@st.composite
+def star_fields_with_a_pond(draw) -> Polygon:
+    """A star field (:func:`star_fields`) with a 4- to 7-sided obstacle 3 to 10 m across
+    somewhere near its middle (kept at least 1 m inside)."""
+    field = draw(star_fields())
+    m = draw(st.integers(4, 7))
+    size = draw(st.floats(3.0, 10.0))
+    cx, cy = draw(st.floats(-25.0, 25.0)), draw(st.floats(-25.0, 25.0))
+    shrink = draw(st.lists(st.floats(0.6, 1.0), min_size=m, max_size=m))
+    pond = Polygon(
+        [
+            (
+                cx + size * f * math.cos(2 * math.pi * k / m),
+                cy + size * f * math.sin(2 * math.pi * k / m),
+            )
+            for k, f in enumerate(shrink)
+        ]
+    )
+    assume(field.contains(pond.buffer(1.0)))
+    return Polygon(field.exterior, [pond.exterior])
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(star_fields_with_a_pond())
+def test_passes_of_fields_with_a_pond_are_drivable_and_keep_the_implement_inside(
+    region: Polygon,
+) -> None:
+    # the passes along the border and round the pond are rounded apart: rounded together,
+    # where they ran under two turning radii apart one pinched the other (a sharp corner)
+    for ring in field_rings(region, FORWARD, 3):
+        assert sharp_corners([_as_segment(ring)], FORWARD.turn_radius_m) == []
+        # a pass may stray a few millimetres nearer than its offset (as in the test above)
+        swept = shapely.buffer(ring, 1.5, cap_style="flat")
+        assert swept.difference(region).area < 1e-6 * region.area
 
 
 def test_passes_keep_off_an_obstacle_whose_corner_tips_run_along_its_sides() -> None:
