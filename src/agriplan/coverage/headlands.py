@@ -185,7 +185,7 @@ def _cut_angle(radius: float) -> float:
 
 _VERTEX_M = 0.01  # how near the border the reflex vertex behind a concave corner must be
 _MIN_HALF_COS = 0.15  # corners turning more (163 degrees) keep the disc through them
-_ARC_SAG_SHARE = 0.9  # of the sag at which chords of an arc of radius R turn as a kink does
+_ARC_STEP_SHARE = 0.2  # of R: the spacing of the points on which tight concave arcs are found
 _DIP_M = 0.1  # least depth by which a disc rounding a concave corner crosses the pass, metres
 
 
@@ -277,26 +277,28 @@ def _concave_corners(ring: LinearRing, radius: float) -> list[tuple[np.ndarray, 
     """The concave corners of a pass's ring that need rounding: ``(xy, indices)`` pairs.
 
     A kink that the machine drives by cutting it within the guidance tolerance needs none. A
-    concave arc tighter than the turning radius, sampled so finely that no vertex turns by
-    that much, is found on the ring's chords instead (the ring simplified by the sag at which
-    chords of an arc of radius R would turn that much): a chord vertex turning more than its
-    chords' length allows at radius R."""
+    concave arc tighter than the turning radius, drawn so finely that no vertex turns by that
+    much (a round pond's border), is found on points taken every :data:`_ARC_STEP_SHARE` of
+    R along the ring instead: each that turns more than that step allows at radius R (those
+    beside a kink already found excepted)."""
     xy = np.asarray(ring.coords)[:-1]
     if len(xy) < 3:
         return []
     least = 0.5 * _cut_angle(radius)
-    turn = _turns(xy)[0]
-    kinks = turn < -least
+    kinks = _turns(xy)[0] < -least
     out = [(xy, np.nonzero(kinks)[0])]
-    sag = radius * (1.0 - math.cos(0.5 * least)) * _ARC_SAG_SHARE
-    chords = np.asarray(shapely.simplify(ring, sag, preserve_topology=False).coords)[:-1]
-    if len(chords) >= 3:
-        c_turn, c_in, c_out = _turns(chords)
-        mean = 0.5 * (np.hypot(*c_in.T) + np.hypot(*c_out.T))
-        tight = (c_turn < -least) & (-c_turn * radius > mean)
-        known = {tuple(p) for p in xy[kinks]}
-        tight &= np.array([tuple(p) not in known for p in chords])
-        out.append((chords, np.nonzero(tight)[0]))
+    step = _ARC_STEP_SHARE * radius
+    n = int(ring.length // step)
+    if n >= 3:
+        along = np.linspace(0.0, ring.length, n, endpoint=False)
+        points = shapely.get_coordinates(shapely.line_interpolate_point(ring, along))
+        p_turn, p_in, p_out = _turns(points)
+        mean = 0.5 * (np.hypot(*p_in.T) + np.hypot(*p_out.T))
+        tight = (p_turn < -least) & (-p_turn * radius > mean)
+        if kinks.any():
+            near = shapely.distance(shapely.points(points), shapely.multipoints(xy[kinks]))
+            tight &= near > step
+        out.append((points, np.nonzero(tight)[0]))
     return [(pts, idx) for pts, idx in out if len(idx)]
 
 
