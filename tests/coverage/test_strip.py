@@ -166,3 +166,31 @@ def test_tracks_are_cut_where_the_walls_round_the_strips_ends() -> None:
 
 def _work(line: shapely.LineString) -> Segment:
     return Segment(SegmentKind.WORK, line, 0.0, 0.0, True)
+
+
+@st.composite
+def bent_strips_with_ends(draw) -> Polygon:
+    """A strip 6 to 14 m wide along 2 to 5 edges of 25 to 50 m, each turning up to 15 degrees
+    from the last, with round or square ends."""
+    n = draw(st.integers(2, 5))
+    turns = draw(st.lists(st.floats(-15.0, 15.0), min_size=n, max_size=n))
+    lengths = draw(st.lists(st.floats(25.0, 50.0), min_size=n, max_size=n))
+    heading, pts = 0.0, [(0.0, 0.0)]
+    for turn, length in zip(turns, lengths, strict=True):
+        heading += math.radians(turn)
+        pts.append(
+            (pts[-1][0] + length * math.cos(heading), pts[-1][1] + length * math.sin(heading))
+        )
+    cap = draw(st.sampled_from(["round", "flat"]))
+    return shapely.LineString(pts).buffer(draw(st.floats(3.0, 7.0)), quad_segs=16, cap_style=cap)
+
+
+@settings(max_examples=40, deadline=None)
+@given(bent_strips_with_ends())
+def test_strip_tracks_for_a_turning_radius_are_drivable_and_nearly_whole(strip: Polygon) -> None:
+    whole = strip_tracks(strip, strip, 3.0)
+    tracks = strip_tracks(strip, strip, 3.0, 5.0)
+    assert len(tracks) == len(whole)
+    for track in tracks:
+        assert sharp_corners([_work(track)], 5.0) == []
+    assert sum(t.length for t in tracks) >= 0.95 * sum(t.length for t in whole)
