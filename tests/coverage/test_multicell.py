@@ -313,5 +313,6 @@ def test_a_concave_strip_is_not_tracked_across_its_length(shared_data):
     along = plan_multicell(field, MACHINE, replace(options, angle_rad=math.pi / 2))
     assert_safe(plan, field, MACHINE)
     assert plan.metrics.nonworking_length_m < 900.0
-    assert along.metrics.nonworking_length_m < plan.metrics.nonworking_length_m
+    # close to the plan along the strip (the diagonal one drove 2.3 times as far)
+    assert plan.metrics.nonworking_length_m < 1.25 * along.metrics.nonworking_length_m
     assert plan.metrics.coverage_ratio >= along.metrics.coverage_ratio - 0.005

@@ -188,9 +188,7 @@ def test_passes_of_fields_with_a_pond_are_drivable_and_keep_the_implement_inside
     # a pass round a small round pond, a circle tighter than R drawn with many short chords,
     # swings wide of it (no vertex turned enough to be rounded, and the pass kept circling)
     for ring in field_rings(region, FORWARD, 3):
-        # where a disc rounding a corner meets the pass, the chords of the two can still
-        # turn a little too fast: a machine cuts that by up to about 15 cm (not 5)
-        assert sharp_corners([_as_segment(ring)], FORWARD.turn_radius_m, 0.15) == []
+        assert sharp_corners([_as_segment(ring)], FORWARD.turn_radius_m) == []
         # a pass may stray a few millimetres nearer than its offset (as in the test above)
         swept = shapely.buffer(ring, 1.5, cap_style="flat")
         assert swept.difference(region).area < 1e-6 * region.area

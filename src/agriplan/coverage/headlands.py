@@ -246,8 +246,8 @@ def _rounded_side(
         # plain difference invalid, and the union below would drop part of a disc
         side = shapely.make_valid(_overlay(shapely.difference, side, shapely.union_all(tips)))
     side = shapely.union_all([side, *discs], grid_size=_GRID_M)
-    return side.buffer(radius, quad_segs=_RING_RESOLUTION).buffer(
-        -radius, quad_segs=_RING_RESOLUTION
+    return side.buffer(radius, quad_segs=2 * _RING_RESOLUTION).buffer(
+        -radius, quad_segs=2 * _RING_RESOLUTION
     )
 
 
