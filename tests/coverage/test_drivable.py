@@ -16,6 +16,7 @@ from agriplan.coverage.driving import curve_segments
 from agriplan.coverage.transit import TransitGraph
 from agriplan.coverage.turns import connect
 from agriplan.coverage.types import Pose, Segment, SegmentKind
+from agriplan.machine import Machine
 
 
 def _line(xy: list[tuple[float, float]], reverse: bool = False) -> Segment:
@@ -148,28 +149,36 @@ def test_make_drivable_leaves_a_route_it_cannot_mend() -> None:
     assert [s.geometry.length for s in fixed if s.kind is SegmentKind.WORK] == [50.0, 50.0]
 
 
-def test_make_drivable_gives_up_the_work_that_leads_into_a_dead_end() -> None:
+def _route_by_a_corridor(tracks: list[Segment]) -> tuple[list[Segment], TransitGraph, Machine]:
+    """``tracks`` joined by transits in a 60 m x 40 m area with a 6 m wide dead-end corridor
+    off it (x 60-100, y 17-23), for a forward-only machine of R = 5 m."""
     from shapely.geometry import box
 
-    from agriplan.coverage.driving import make_drivable, transit_segments
+    from agriplan.coverage.driving import transit_segments
     from agriplan.coverage.transit import transit_graph
-    from agriplan.machine import Machine
 
-    # a 60 m x 40 m area and a 6 m wide dead-end corridor off it: a forward-only machine of
-    # R = 5 m cannot turn in the corridor, so the two tracks into and out of it cannot be
-    # driven; the tracks in the open area can
     region = box(0, 0, 60, 40).union(box(60, 17, 100, 23))
     tg = transit_graph(region, 1.5)
     machine = Machine(3.0, 5.0)
-    tracks = [
-        _work([(5, 5), (50, 5)], 0.0, 0),
-        _work([(62, 18.5), (98, 18.5)], 0.0, 1),
-        _work([(98, 21.5), (62, 21.5)], math.pi, 2),
-        _work([(50, 35), (5, 35)], math.pi, 3),
-    ]
     route = [tracks[0]]
     for a, b in itertools.pairwise(tracks):
         route += [*transit_segments(tg, a.end, b.start, machine, 0.5), b]
+    return route, tg, machine
+
+
+def test_make_drivable_gives_up_the_work_that_leads_into_a_dead_end() -> None:
+    from agriplan.coverage.driving import make_drivable
+
+    # a forward-only machine of R = 5 m cannot turn in the corridor, so the two tracks into
+    # and out of it cannot be driven; the tracks in the open area can
+    route, tg, machine = _route_by_a_corridor(
+        [
+            _work([(5, 5), (50, 5)], 0.0, 0),
+            _work([(62, 18.5), (98, 18.5)], 0.0, 1),
+            _work([(98, 21.5), (62, 21.5)], math.pi, 2),
+            _work([(50, 35), (5, 35)], math.pi, 3),
+        ]
+    )
     assert sharp_corners(route, 5.0)  # as planned: a turn on the spot at the corridor's end
     fixed = make_drivable(route, tg, machine, 0.5)
     assert sharp_corners(fixed, 5.0) == []
@@ -181,25 +190,17 @@ def test_make_drivable_gives_up_the_work_that_leads_into_a_dead_end() -> None:
 def test_a_route_free_to_start_or_end_elsewhere_gives_up_the_work_in_a_dead_end_there(
     dead_end_first: bool,
 ) -> None:
-    from shapely.geometry import box
+    from agriplan.coverage.driving import make_drivable, reverse_segments
 
-    from agriplan.coverage.driving import make_drivable, reverse_segments, transit_segments
-    from agriplan.coverage.transit import transit_graph
-    from agriplan.machine import Machine
-
-    # the route starts with a track into a 6 m wide dead-end corridor (or, driven the other
-    # way, ends with one out of it): the turn at the corridor's end cannot be driven
-    region = box(0, 0, 60, 40).union(box(60, 17, 100, 23))
-    tg = transit_graph(region, 1.5)
-    machine = Machine(3.0, 5.0)
-    tracks = [
-        _work([(62, 18.5), (98, 18.5)], 0.0, 0),
-        _work([(98, 21.5), (62, 21.5)], math.pi, 1),
-        _work([(50, 35), (5, 35)], math.pi, 2),
-    ]
-    route = [tracks[0]]
-    for a, b in itertools.pairwise(tracks):
-        route += [*transit_segments(tg, a.end, b.start, machine, 0.5), b]
+    # the route starts with a track into the dead-end corridor (or, driven the other way,
+    # ends with one out of it): the turn at the corridor's end cannot be driven
+    route, tg, machine = _route_by_a_corridor(
+        [
+            _work([(62, 18.5), (98, 18.5)], 0.0, 0),
+            _work([(98, 21.5), (62, 21.5)], math.pi, 1),
+            _work([(50, 35), (5, 35)], math.pi, 2),
+        ]
+    )
     free = (True, False)
     if not dead_end_first:
         route, free = list(reverse_segments(route)), (False, True)
