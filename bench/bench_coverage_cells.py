@@ -20,11 +20,12 @@ evenly over the parcel areas, each group in proportion to its size, at least thr
 run under about three minutes; ``--all`` plans every parcel.
 
 Run: ``.venv/bin/python bench/bench_coverage_cells.py [--all | --sample N] [--limit N]
-[--repeats K] [--workers W] [--planner coverage|multicell] [--reverse] [--reproducible]
-[--no-mop-up] [--rows PATH] [--against PATH]`` (``--reproducible`` plans without deadlines:
-the same figures on every run; ``--no-mop-up`` plans without mop-up passes, to compare;
-``--rows`` writes a CSV row per parcel, and ``--against`` compares a run parcel by parcel with
-such a file written before a change).
+[--repeats K] [--workers W] [--planner coverage|multicell] [--reverse] [--reproducible |
+--effort S] [--no-mop-up] [--rows PATH] [--against PATH]`` (``--reproducible`` plans without
+deadlines: the same figures on every run; ``--effort`` sets the planning time aimed at;
+``--no-mop-up`` plans without mop-up passes, to compare; ``--rows`` writes a CSV row per
+parcel, and ``--against`` compares a run parcel by parcel with such a file written before a
+change).
 Skips (exit 0) when ``../shared/data`` is absent.
 """
 
@@ -89,9 +90,9 @@ def _stratified(parcels: list, n: int) -> list:
 
 
 def _plan_one(
-    args: tuple[str, int, str, object, object, int, str, bool, bool, bool],
+    args: tuple[str, int, str, object, object, int, str, bool, float | None, bool],
 ) -> dict[str, object]:
-    name, idx, group, poly, crs, repeats, planner, reverse, reproducible, mop_up = args
+    name, idx, group, poly, crs, repeats, planner, reverse, effort_s, mop_up = args
     from shapely.geometry import Polygon
 
     from agriplan.coverage.multicell import plan_multicell
@@ -108,8 +109,7 @@ def _plan_one(
         name=f"{name}:{idx}",
     )
     machine = Machine(width_m=WIDTH_M, turn_radius_m=RADIUS_M, can_reverse=reverse)
-    effort = {"effort_s": None} if reproducible else {}
-    options = CoverageOptions(**effort, mop_up=None if mop_up else False)
+    options = CoverageOptions(effort_s=effort_s, mop_up=None if mop_up else False)
     rec: dict[str, object] = {"name": f"{name}:{idx}", "group": group, "ha": field.area_ha}
     times = []
     try:
@@ -152,6 +152,8 @@ def _plan_one(
 
 
 def main() -> int:
+    from agriplan.coverage.types import DEFAULT_EFFORT_S
+
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--limit", type=int, default=0, help="plan only the first N parcels")
     parser.add_argument(
@@ -175,6 +177,12 @@ def main() -> int:
         "--reproducible",
         action="store_true",
         help="plan without deadlines (effort_s=None): the same figures on every run, slower",
+    )
+    parser.add_argument(
+        "--effort",
+        type=float,
+        default=DEFAULT_EFFORT_S,
+        help=f"planning time aimed at per parcel, s (effort_s; default {DEFAULT_EFFORT_S:g})",
     )
     parser.add_argument(
         "--no-mop-up",
@@ -202,12 +210,13 @@ def main() -> int:
         f"{len(parcels)} of {total} parcels >= {MIN_AREA_M2 / 1e4:g} ha, width {WIDTH_M:g} m, "
         f"R {RADIUS_M:g} m, {args.workers} workers, {args.repeats} timed run(s) each, "
         f"planner {args.planner}, {'may reverse' if args.reverse else 'forward only'}"
-        + (", no deadlines (reproducible)" if args.reproducible else "")
+        + (", no deadlines (reproducible)" if args.reproducible else f", effort {args.effort:g} s")
         + ("" if args.mop_up else ", no mop-up passes")
     )
+    effort_s = None if args.reproducible else args.effort
     t0 = time.perf_counter()
     jobs = [
-        (*p, max(1, args.repeats), args.planner, args.reverse, args.reproducible, args.mop_up)
+        (*p, max(1, args.repeats), args.planner, args.reverse, effort_s, args.mop_up)
         for p in parcels
     ]
     with ProcessPoolExecutor(max_workers=max(1, args.workers)) as pool:

@@ -12,6 +12,7 @@ the planning CRS at the end.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import replace
 
 import numpy as np
@@ -48,6 +49,10 @@ _MAX_REPAIRS = 3
 _MAX_EXTRA_PASSES = 1
 _CHECK_LONGEST_MAX_TRACKS = 16
 """Cells with at most this many tracks also plan along their longest edge and keep the cheaper."""
+ALTERNATIVES_SHARE = 0.5
+"""Share of ``options.effort_s`` after which a cell tries no further alternative (an extra
+headland pass, the longest edge): the configuration planned first is kept or bettered only
+within it."""
 
 
 def check_cell(cell: object, machine: Machine) -> Polygon:
@@ -271,6 +276,7 @@ def plan_cell(
         The tracks do not cross the cell in one piece.
     """
     options = options if options is not None else CoverageOptions()
+    t0 = time.perf_counter()
     given = cell  # edge numbers refer to the boundary as given (check_cell orients it CCW)
     cell = check_cell(cell, machine)
     region = cell if region is None else region
@@ -341,9 +347,16 @@ def plan_cell(
                 best[:] = [(score, lay, segs, trs, order, costs, cand_dir)]
         return worst, small
 
+    def in_time() -> bool:
+        """Whether an alternative may still be tried (always, without deadlines)."""
+        effort = options.effort_s
+        return effort is None or time.perf_counter() - t0 < ALTERNATIVES_SHARE * effort
+
     trouble, small = 0, False
     for k in range(_MAX_EXTRA_PASSES + 1 if n_auto else 1):
         # an extra headland pass may split the W-area: then that candidate is dropped
+        if k and not in_time():
+            break
         trouble, small = evaluate(direction, bool(all_around), passes + k, k == 0)
         if trouble == 0:
             break
@@ -357,7 +370,7 @@ def plan_cell(
             modes = (False, True) if options.headland_all_around is None else (bool(all_around),)
             for mode_b in modes:
                 for k in range(_MAX_EXTRA_PASSES + 1 if n_auto else 1):
-                    if evaluate(longest, mode_b, passes + k, False)[0] == 0:
+                    if not in_time() or evaluate(longest, mode_b, passes + k, False)[0] == 0:
                         break
     chosen = best[0]
     _, lay, segs, trs, order, costs, direction = chosen
