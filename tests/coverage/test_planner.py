@@ -173,6 +173,31 @@ def test_objectives_trade_off() -> None:
     )
 
 
+def test_a_cell_past_its_deadline_tries_no_alternative(monkeypatch) -> None:
+    # a small cell whose best direction is not its longest edge also plans along that edge;
+    # with effort_s long spent it keeps the configuration it planned first
+    from agriplan.coverage import cell_plan as cell_plan_module
+
+    routes: list[int] = []
+    real = cell_plan_module.build_route
+
+    def counted(*args, **kwargs):  # type: ignore[no-untyped-def]
+        routes.append(1)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(cell_plan_module, "build_route", counted)
+    cell = Polygon([(24.2, 1.1), (-3.5, 23.0), (-18.0, -23.5), (-6.0, -31.5), (17.6, -29.6)])
+    counts = {}
+    for effort in (None, 1e-6):
+        routes.clear()
+        cp = plan_cell(cell, MACHINE, CoverageOptions(effort_s=effort))
+        counts[effort] = len(routes)
+        plan = plan_coverage(Field(cell), MACHINE, CoverageOptions(effort_s=effort))
+        assert_covers(plan, 0.9)  # a 0.2 ha field: its corners weigh
+        assert_path_continuous(cp.segments)
+    assert counts[1e-6] < counts[None]
+
+
 def test_field_narrower_than_width() -> None:
     with pytest.raises(InvalidFieldError, match="narrower than one working width"):
         plan_coverage(Field(box(0, 0, 100, 2.5)), MACHINE)
