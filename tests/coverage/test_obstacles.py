@@ -64,6 +64,54 @@ def test_detour_clears_the_obstacle_and_respects_the_turning_radius(rho, offset,
         assert np.sign(d.shift_m) == (-1.0 if offset > 0 else 1.0)
 
 
+@settings(max_examples=30, deadline=None)
+@given(
+    st.floats(0.2, 3.0),  # obstacle radius
+    st.floats(-2.5, 2.5),  # obstacle offset from the pass, across
+    st.floats(1.0, 12.0),  # width
+    st.floats(1.0, 10.0),  # turning radius
+)
+def test_detour_hugs_the_obstacle(rho, offset, width, radius):
+    machine = Machine(width_m=width, turn_radius_m=radius)
+    obstacle = Point(200.0, offset).buffer(rho, quad_segs=64)
+    d = detour_around(LineString([(0, 0), (400, 0)]), obstacle, machine)
+    clear = rho + width / 2 + DETOUR_MARGIN_M
+    if d is None:
+        return
+    # oracle 1: the path comes back to the clearance circle (no wider than it must)
+    centre = Point(200.0, offset)
+    assert d.line.distance(centre) == pytest.approx(clear, abs=0.03 * clear)
+    # oracle 2: it bends off its line later (and rejoins it sooner), by at least half the
+    # clearance radius, than the plainest detour: a side-step of two arcs of radius R
+    # reaching the full shift where the clearance circle begins
+    shift = abs(d.shift_m)
+    theta = math.acos(1 - shift / (2 * radius)) if shift <= 2 * radius else math.pi / 2
+    run = 2 * radius * math.sin(theta) + max(shift - 2 * radius, 0.0)
+    xy = np.asarray(d.line.coords)
+    off = xy[np.abs(xy[:, 1]) > 1e-9]
+    assert off[:, 0].min() >= 200.0 - 0.49 * clear - run
+    assert off[:, 0].max() <= 200.0 + 0.49 * clear + run
+    # and never further aside than the shift
+    assert np.abs(xy[:, 1]).max() <= shift + 1e-9
+
+
+def test_a_pylon_costs_less_unworked_ground_than_its_footprint():
+    from agriplan.coverage.metrics import unworked_area
+    from agriplan.coverage.planner import plan_coverage
+    from agriplan.coverage.types import CoverageOptions
+    from agriplan.geo.field import Field
+
+    machine = Machine(width_m=3.0, turn_radius_m=5.0)
+    pylon = Point(80, 50.5).buffer(2.5)  # 5 m across: between two passes, small (<= 2 widths)
+    field = Field(box(0, 0, 160, 100), obstacles=(pylon,))
+    plan = plan_coverage(field, machine, CoverageOptions(effort_s=None))
+    assert any(s.label == "detour" for s in plan.segments)
+    near = sum(
+        g.area for g in unworked_area(field, machine, plan.segments) if g.distance(pylon) < 20
+    )
+    assert near < pylon.area  # 19.6 m2; side-steps with a straight run past it left 58 m2
+
+
 def test_detour_needs_room_on_the_pass():
     machine = Machine(width_m=3.0, turn_radius_m=5.0)
     assert detour_around(LineString([(0, 0), (8, 0)]), Point(4, 0).buffer(1), machine) is None

@@ -1,11 +1,12 @@
 """Small obstacles (a pylon, a tree): bypassed by a drivable detour instead of cut out of the cells.
 
 An obstacle whose larger side is at most a threshold (default two working widths) stays inside
-its cell. Every straight work pass whose implement would touch it side-steps on two arcs of the
-turning radius, just far enough for the implement to clear the obstacle, on the side away from
-the obstacle's centre, runs straight past it and steps back: curvature never exceeds 1/R and the
-tool stays on. Passes on both sides of the obstacle step away from it, so they work the strips
-that hug it; what is left is the obstacle's margin and the wedges where the passes step aside.
+its cell. Every straight work pass whose implement would touch it bends round it, just far
+enough for the implement to clear the obstacle, on the side away from the obstacle's centre: an
+arc holding the obstacle's bounding circle between two arcs of the turning radius that leave the
+line as late and rejoin it as early as they can. Curvature never exceeds 1/R and the tool stays
+on. Passes on both sides of the obstacle bend away from it, so they work the strips that hug it;
+what is left is the obstacle's margin and the wedges where the passes bend aside.
 
 Everything is metres and radians, planning CRS.
 """
@@ -67,8 +68,8 @@ class Detour:
     Attributes
     ----------
     line : shapely.LineString
-        The new pass: straight, a side-step of two arcs, straight past the obstacle, a
-        side-step back, straight (metres).
+        The new pass: straight, an arc of the turning radius away from its line, an arc round
+        the obstacle, an arc back onto its line, straight (metres).
     shift_m : float
         Signed sideways shift past the obstacle (positive: to the left of the pass), metres.
     """
@@ -83,30 +84,35 @@ def _arc(centre: np.ndarray, radius: float, a0: float, a1: float) -> np.ndarray:
     return centre + radius * np.column_stack([np.cos(t), np.sin(t)])
 
 
-def _side_step(x0: float, shift: float, r: float) -> tuple[np.ndarray, float]:
-    """Points of a side-step from (x0, 0) heading +x to lateral offset ``shift``, and its length
-    along x. Two arcs of radius ``r`` (a straight between them when the shift exceeds 2r)."""
+def _bump(cx: float, shift: float, rho: float, r: float) -> np.ndarray:
+    """Points of the tightest drivable bump off the line y = 0 (heading +x) round the circle of
+    radius ``rho`` whose far side lies ``shift`` across at x = ``cx``.
+
+    An arc of radius ``max(r, rho)`` holds the circle (concentric, or touching it at the apex
+    when the turning radius is the larger), and two arcs of radius ``r`` lead onto it from the
+    line and back: the path leaves the line as late as its curvature allows.
+    """
     s = 1.0 if shift > 0 else -1.0
-    d = abs(shift)
-    theta = math.acos(1.0 - d / (2.0 * r)) if d <= 2.0 * r else math.pi / 2
-    c1 = np.array([x0, s * r])
-    a1 = _arc(c1, r, -s * math.pi / 2, -s * math.pi / 2 + s * theta)
-    mid = a1[-1]
-    extra = max(d - 2.0 * r, 0.0)
-    mid2 = mid + np.array([0.0, s * extra])
-    x_end = x0 + 2.0 * r * math.sin(theta)
-    c2 = np.array([x_end, s * (d - r)])
-    a2 = _arc(c2, r, s * math.pi / 2 + s * theta, s * math.pi / 2)
-    a2 = a2 if extra <= 0 else np.vstack([mid2, a2])
-    return np.vstack([a1, a2[1:] if extra <= 0 else a2]), x_end - x0
+    h = abs(shift)
+    rb = max(r, rho)
+    dy = h - rb - r  # from the lead-in arc's centre (x_t, r) to the bump's (cx, h - rb)
+    dx = math.sqrt(max((r + rb) ** 2 - dy * dy, 0.0))
+    alpha = math.atan2(dy, dx)
+    lead = _arc(np.array([cx - dx, r]), r, -math.pi / 2, alpha)
+    hold = _arc(np.array([cx, h - rb]), rb, alpha + math.pi, math.pi / 2)
+    half = np.vstack([lead, hold[1:]])
+    mirrored = np.column_stack([2.0 * cx - half[::-1, 0], half[::-1, 1]])
+    out = np.vstack([half, mirrored[1:]])
+    return np.column_stack([out[:, 0], s * out[:, 1]])
 
 
 def detour_around(line: LineString, obstacle: Polygon, machine: Machine) -> Detour | None:
     """Bend the straight pass ``line`` sideways past ``obstacle`` (None when it does not fit).
 
-    The pass side-steps (two arcs of the turning radius) just far enough for the implement to
-    clear the obstacle's bounding circle by :data:`DETOUR_MARGIN_M`, on the side away from the
-    obstacle's centre, runs straight past it and steps back onto its line.
+    The pass bends (:func:`_bump`) just far enough for the implement to clear the obstacle's
+    bounding circle by :data:`DETOUR_MARGIN_M`, on the side away from the obstacle's centre:
+    it leaves its line as late and rejoins it as early as the turning radius allows, holding
+    the circle on an arc in between.
 
     Parameters
     ----------
@@ -137,14 +143,10 @@ def detour_around(line: LineString, obstacle: Polygon, machine: Machine) -> Deto
         return None
     s = -1.0 if cy > 0 else 1.0
     shift = cy + s * rho
-    step, run = _side_step(0.0, shift, r)
-    x_a = cx - rho - run
-    x_b = cx + rho
-    if x_a <= 1e-6 or x_b + run >= length - 1e-6:
+    bump = _bump(cx, shift, rho, r)
+    if bump[0, 0] <= 1e-6 or bump[-1, 0] >= length - 1e-6:
         return None
-    out_step = step + np.array([x_a, 0.0])
-    back = np.column_stack([x_b + run - step[:, 0], step[:, 1]])[::-1]
-    local = np.vstack([[0.0, 0.0], out_step, back, [length, 0.0]])
+    local = np.vstack([[0.0, 0.0], bump, [length, 0.0]])
     world = p0 + local[:, :1] * u + local[:, 1:2] * n
     keep = np.concatenate([[True], np.hypot(*np.diff(world, axis=0).T) > 1e-9])
     return Detour(LineString(world[keep]), shift)
