@@ -93,6 +93,12 @@ def test_detour_hugs_the_obstacle(rho, offset, width, radius):
     assert off[:, 0].max() <= 200.0 + 0.49 * clear + run
     # and never further aside than the shift
     assert np.abs(xy[:, 1]).max() <= shift + 1e-9
+    # round the far side: the other way, further aside, just as clear
+    far = detour_around(LineString([(0, 0), (400, 0)]), obstacle, machine, far_side=True)
+    if far is not None:
+        assert np.sign(far.shift_m) == -np.sign(d.shift_m)
+        assert abs(far.shift_m) >= shift - 1e-9
+        assert far.line.distance(centre) == pytest.approx(clear, abs=0.03 * clear)
 
 
 def test_a_pylon_costs_less_unworked_ground_than_its_footprint():
@@ -110,6 +116,48 @@ def test_a_pylon_costs_less_unworked_ground_than_its_footprint():
         g.area for g in unworked_area(field, machine, plan.segments) if g.distance(pylon) < 20
     )
     assert near < pylon.area  # 19.6 m2; side-steps with a straight run past it left 58 m2
+
+
+def test_a_bent_pass_is_bent_round_a_pylon_on_its_straight_run():
+    # an L-shaped pass (a headland pass round a corner): the bend goes into its straight run
+    machine = Machine(width_m=3.0, turn_radius_m=5.0)
+    line = LineString([(0, 1.5), (100, 1.5), (110, 11.5), (110, 60)])
+    seg = Segment(SegmentKind.WORK, line, 0.0, math.pi / 2, True, track=0)
+    pylon = Point(50, 2.0).buffer(0.8)
+    out = bypass_small_obstacles(
+        _plan_of(box(0, 0, 120, 70), (seg,)), [pylon], machine, box(-5, -10, 125, 75)
+    )
+    (bent,) = out.segments
+    assert bent.label == "detour"
+    assert bent.geometry.distance(pylon) >= 1.5 + DETOUR_MARGIN_M - 0.05
+    xy = np.asarray(bent.geometry.coords)
+    assert tuple(xy[0]) == (0, 1.5) and tuple(xy[-1]) == (110, 60)
+    for corner in ((100, 1.5), (110, 11.5)):  # the rest of the pass is kept as it was
+        assert np.hypot(*(xy - corner).T).min() < 1e-9
+    corner = int(np.argmin(np.hypot(*(xy - (100, 1.5)).T)))
+    assert _radii(LineString(xy[: corner + 1])).min() >= 5.0 * (1 - 1e-6)  # the bend: R
+
+
+def test_a_headland_pass_bends_round_a_pylon_instead_of_being_cut():
+    from agriplan.coverage.metrics import unworked_area
+    from agriplan.coverage.planner import plan_coverage
+    from agriplan.coverage.types import CoverageOptions
+    from agriplan.geo.field import Field
+
+    machine = Machine(width_m=3.0, turn_radius_m=5.0)
+    pylon = Point(80, 4.5).buffer(1.0)  # on the second headland pass along the bottom edge
+    field = Field(box(0, 0, 160, 100), obstacles=(pylon,))
+    plan = plan_coverage(field, machine, CoverageOptions(effort_s=None))
+    assert any(s.label == "detour" for s in plan.segments)
+    assert not any(
+        s.kind is SegmentKind.TRANSIT and s.geometry.distance(pylon) < 5 for s in plan.segments
+    )
+    near = sum(
+        g.area for g in unworked_area(field, machine, plan.segments) if g.distance(pylon) < 20
+    )
+    # cutting the pass where its flat-ended implement touches the pylon loses at least its
+    # diameter and half a width times sqrt 2 each side, one width wide
+    assert near < (2.0 + 2 * 1.5 * math.sqrt(2)) * 3.0
 
 
 def test_detour_needs_room_on_the_pass():

@@ -106,13 +106,15 @@ def _bump(cx: float, shift: float, rho: float, r: float) -> np.ndarray:
     return np.column_stack([out[:, 0], s * out[:, 1]])
 
 
-def detour_around(line: LineString, obstacle: Polygon, machine: Machine) -> Detour | None:
+def detour_around(
+    line: LineString, obstacle: Polygon, machine: Machine, *, far_side: bool = False
+) -> Detour | None:
     """Bend the straight pass ``line`` sideways past ``obstacle`` (None when it does not fit).
 
     The pass bends (:func:`_bump`) just far enough for the implement to clear the obstacle's
-    bounding circle by :data:`DETOUR_MARGIN_M`, on the side away from the obstacle's centre:
-    it leaves its line as late and rejoins it as early as the turning radius allows, holding
-    the circle on an arc in between.
+    bounding circle by :data:`DETOUR_MARGIN_M`, on the side away from the obstacle's centre
+    (``far_side``: round the other side, further): it leaves its line as late and rejoins it
+    as early as the turning radius allows, holding the circle on an arc in between.
 
     Parameters
     ----------
@@ -142,6 +144,7 @@ def detour_around(line: LineString, obstacle: Polygon, machine: Machine) -> Deto
     if abs(cy) >= rho:
         return None
     s = -1.0 if cy > 0 else 1.0
+    s = -s if far_side else s
     shift = cy + s * rho
     bump = _bump(cx, shift, rho, r)
     if bump[0, 0] <= 1e-6 or bump[-1, 0] >= length - 1e-6:
@@ -201,28 +204,59 @@ def bypass_small_obstacles(
 def _detoured(
     line: LineString, obstacles: list[Polygon], machine: Machine, allowed: Polygon
 ) -> LineString | None:
-    """The straight pass ``line`` bent past each of ``obstacles`` in turn; None when it is not
-    straight or a detour does not fit in ``allowed``."""
-    if len(line.coords) != 2:
-        return None
+    """The pass ``line`` bent round each of ``obstacles`` in turn where it runs straight past
+    it, on whichever side keeps the implement in ``allowed`` (the nearer side first); None when
+    no bend fits for one of them."""
     half = 0.5 * machine.width_m
-    p0 = np.asarray(line.coords[0])
-    obstacles = sorted(obstacles, key=lambda o: float(line.project(o.centroid)))
-    pieces: list[np.ndarray] = []
-    start = p0
-    for k, obstacle in enumerate(obstacles):
-        end = np.asarray(line.coords[-1])
-        d = detour_around(LineString([start, end]), obstacle, machine)
-        if d is None or not allowed.covers(d.line.buffer(half - 1e-6, cap_style="flat")):
+    xy = np.asarray(line.coords)[:, :2]
+    centres = [float(line.project(o.centroid)) for o in obstacles]
+    for obstacle in (o for _, o in sorted(zip(centres, obstacles, strict=True), key=_first)):
+        lo, hi = _straight_run(xy, obstacle)
+        if hi <= lo:
             return None
-        xy = np.asarray(d.line.coords)
-        # keep up to the point where the path is back on its line, continue from there
-        back = len(xy) - 2
-        pieces.append(xy[: back + 1] if k != len(obstacles) - 1 else xy)
-        start = xy[back]
-    coords = np.vstack(pieces)
-    keep = np.concatenate([[True], np.hypot(*np.diff(coords, axis=0).T) > 1e-9])
-    return LineString(coords[keep])
+        for far in (False, True):
+            d = detour_around(LineString([xy[lo], xy[hi]]), obstacle, machine, far_side=far)
+            if d is not None and allowed.covers(d.line.buffer(half - 1e-6, cap_style="flat")):
+                xy = np.vstack([xy[:lo], np.asarray(d.line.coords), xy[hi + 1 :]])
+                break
+        else:
+            return None
+    keep = np.concatenate([[True], np.hypot(*np.diff(xy, axis=0).T) > 1e-9])
+    return LineString(xy[keep])
+
+
+def _first(pair: tuple[float, Polygon]) -> float:
+    return pair[0]
+
+
+_STRAIGHT_TOL_M = 5e-3
+"""Largest offset of a vertex from the chord for a run of a pass to count as straight, metres."""
+
+
+def _straight_run(xy: np.ndarray, obstacle: Polygon) -> tuple[int, int]:
+    """First and last vertex of the straight run of the polyline ``xy`` passing the obstacle
+    (the piece nearest its centre, grown while every vertex stays on the chord)."""
+    centre = np.asarray(obstacle.centroid.coords[0])
+    a, b = xy[:-1], xy[1:]
+    ab = b - a
+    t = np.clip(((centre - a) * ab).sum(1) / np.maximum((ab * ab).sum(1), 1e-18), 0.0, 1.0)
+    k = int(np.argmin(np.hypot(*(a + t[:, None] * ab - centre).T)))
+    lo, hi = k, k + 1
+
+    def straight(i: int, j: int) -> bool:
+        chord = xy[j] - xy[i]
+        norm = float(np.hypot(*chord))
+        if norm < 1e-9:
+            return False
+        rel = xy[i : j + 1] - xy[i]
+        off = np.abs(chord[0] * rel[:, 1] - chord[1] * rel[:, 0]) / norm
+        return bool(off.max() <= _STRAIGHT_TOL_M)
+
+    while lo > 0 and straight(lo - 1, hi):
+        lo -= 1
+    while hi < len(xy) - 1 and straight(lo, hi + 1):
+        hi += 1
+    return lo, hi
 
 
 _CUT_STEP_M = 0.1
