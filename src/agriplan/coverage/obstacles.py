@@ -1,12 +1,14 @@
 """Small obstacles (a pylon, a tree): bypassed by a drivable detour instead of cut out of the cells.
 
 An obstacle whose larger side is at most a threshold (default two working widths) stays inside
-its cell. Every straight work pass whose implement would touch it bends round it, just far
-enough for the implement to clear the obstacle, on the side away from the obstacle's centre: an
-arc holding the obstacle's bounding circle between two arcs of the turning radius that leave the
-line as late and rejoin it as early as they can. Curvature never exceeds 1/R and the tool stays
-on. Passes on both sides of the obstacle bend away from it, so they work the strips that hug it;
-what is left is the obstacle's margin and the wedges where the passes bend aside.
+its cell. Every work pass whose implement would touch it bends round it where it runs straight
+past it (a track, the straight side of a headland pass), just far enough for the implement to
+clear the obstacle, on the side away from the obstacle's centre (the other side where that
+leaves the field): an arc holding the obstacle's bounding circle between two arcs of the turning
+radius that leave the line as late and rejoin it as early as they can. Curvature never exceeds
+1/R and the tool stays on. Passes on both sides of the obstacle bend away from it, so they work
+the strips that hug it; what is left is the obstacle's margin and the wedges where the passes
+bend aside.
 
 Everything is metres and radians, planning CRS.
 """
@@ -166,13 +168,14 @@ def bypass_small_obstacles(
     region: Polygon,
     link: Link | None = None,
 ) -> CellPlan:
-    """Replace every straight work pass the implement would drive into an obstacle by a detour.
+    """Bend every work pass the implement would drive into an obstacle round it, where the pass
+    runs straight past it (a track, or the straight side of a headland pass).
 
-    A pass whose detour would leave ``region`` (the drivable area) or overlap another obstacle,
-    and any other work segment the implement would drive into an obstacle (a headland pass),
-    is cut where it would, and its pieces are joined by ``link`` (the tool off round the
-    obstacle). Without ``link`` such passes are left as they are; the caller's safety check
-    then rejects the plan, and the obstacle should be cut out of the cells instead.
+    A pass with no straight run past the obstacle, or whose detour would leave ``region`` (the
+    drivable area) on either side, is cut where its implement would touch the obstacle, and
+    its pieces are joined by ``link`` (the tool off round the obstacle). Without ``link`` such
+    passes are left as they are; the caller's safety check then rejects the plan, and the
+    obstacle should be cut out of the cells instead.
     """
     if not obstacles:
         return plan
