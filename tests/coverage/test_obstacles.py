@@ -33,13 +33,16 @@ def _radii(line: LineString) -> np.ndarray:
         return np.where(cross > 1e-12, ab * bc * ca / (2 * cross), np.inf)
 
 
-@settings(max_examples=20, deadline=None)
-@given(
+_PASS_PAST_OBSTACLE = (
     st.floats(0.2, 3.0),  # obstacle radius
     st.floats(-2.5, 2.5),  # obstacle offset from the pass, across
     st.floats(1.0, 12.0),  # width
     st.floats(1.0, 10.0),  # turning radius
 )
+
+
+@settings(max_examples=20, deadline=None)
+@given(*_PASS_PAST_OBSTACLE)
 def test_detour_clears_the_obstacle_and_respects_the_turning_radius(rho, offset, width, radius):
     machine = Machine(width_m=width, turn_radius_m=radius)
     obstacle = Point(200.0, offset).buffer(rho, quad_segs=16)
@@ -65,12 +68,7 @@ def test_detour_clears_the_obstacle_and_respects_the_turning_radius(rho, offset,
 
 
 @settings(max_examples=30, deadline=None)
-@given(
-    st.floats(0.2, 3.0),  # obstacle radius
-    st.floats(-2.5, 2.5),  # obstacle offset from the pass, across
-    st.floats(1.0, 12.0),  # width
-    st.floats(1.0, 10.0),  # turning radius
-)
+@given(*_PASS_PAST_OBSTACLE)
 def test_detour_hugs_the_obstacle(rho, offset, width, radius):
     machine = Machine(width_m=width, turn_radius_m=radius)
     obstacle = Point(200.0, offset).buffer(rho, quad_segs=64)
