@@ -49,7 +49,7 @@ _MAX_REPAIRS = 3
 _MAX_EXTRA_PASSES = 1
 _CHECK_LONGEST_MAX_TRACKS = 16
 """Cells with at most this many tracks also plan along their longest edge and keep the cheaper."""
-ALTERNATIVES_SHARE = 0.5
+ALTERNATIVES_SHARE = 0.75
 """Share of ``options.effort_s`` after which a cell tries no further alternative (an extra
 headland pass, the longest edge): the configuration planned first is kept or bettered only
 within it."""
