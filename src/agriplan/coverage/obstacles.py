@@ -212,11 +212,10 @@ def _detoured(
     no bend fits for one of them."""
     half = 0.5 * machine.width_m
     xy = np.asarray(line.coords)[:, :2]
-    centres = [float(line.project(o.centroid)) for o in obstacles]
-    for obstacle in (o for _, o in sorted(zip(centres, obstacles, strict=True), key=_first)):
+    along = [float(line.project(o.centroid)) for o in obstacles]
+    for k in np.argsort(along):
+        obstacle = obstacles[int(k)]
         lo, hi = _straight_run(xy, obstacle)
-        if hi <= lo:
-            return None
         for far in (False, True):
             d = detour_around(LineString([xy[lo], xy[hi]]), obstacle, machine, far_side=far)
             if d is not None and allowed.covers(d.line.buffer(half - 1e-6, cap_style="flat")):
@@ -226,10 +225,6 @@ def _detoured(
             return None
     keep = np.concatenate([[True], np.hypot(*np.diff(xy, axis=0).T) > 1e-9])
     return LineString(xy[keep])
-
-
-def _first(pair: tuple[float, Polygon]) -> float:
-    return pair[0]
 
 
 _STRAIGHT_TOL_M = 5e-3
