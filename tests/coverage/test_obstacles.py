@@ -136,6 +136,24 @@ def test_a_bent_pass_is_bent_round_a_pylon_on_its_straight_run():
     assert _radii(LineString(xy[: corner + 1])).min() >= 5.0 * (1 - 1e-6)  # the bend: R
 
 
+def test_a_pass_bends_round_two_pylons_in_turn():
+    machine, seg, _ = _one_pass(200.0)
+    pylons = [Point(140, 2.5).buffer(0.6), Point(60, 0.8).buffer(0.9)]  # either side of it
+    region = box(-5, -10, 205, 15)
+    out = bypass_small_obstacles(_plan_of(region, (seg,)), pylons, machine, region)
+    (bent,) = out.segments
+    assert bent.label == "detour"
+    xy = np.asarray(bent.geometry.coords)
+    assert tuple(xy[0]) == (0, 1.5) and tuple(xy[-1]) == (200, 1.5)
+    for pylon in pylons:
+        assert bent.geometry.distance(pylon) >= 1.5 + DETOUR_MARGIN_M - 0.02
+    assert _radii(bent.geometry).min() >= 5.0 * (1 - 1e-6)
+    # back on its line between them, and each bend away from its pylon's centre
+    mid = bent.geometry.intersection(LineString([(100, -10), (100, 15)]))
+    assert mid.y == pytest.approx(1.5, abs=1e-9)
+    assert xy[np.abs(xy[:, 0] - 140).argmin(), 1] < 1.5 < xy[np.abs(xy[:, 0] - 60).argmin(), 1]
+
+
 def test_a_headland_pass_bends_round_a_pylon_instead_of_being_cut():
     from agriplan.coverage.metrics import unworked_area
     from agriplan.coverage.planner import plan_coverage
