@@ -124,6 +124,15 @@ def run(
     return rows
 
 
+def print_medians(heads: tuple[str, str], rows: tuple[tuple[str, float, float, str], ...]) -> None:
+    """A table of medians: name, the plan's figure, the baseline's (formatted by ``fmt``) and
+    their ratio."""
+    print(f"  {'median':<24}{heads[0]:>12}{heads[1]:>16}{'ratio':>9}")
+    for name, a, b, fmt in rows:
+        ratio = a / b if b else float("nan")
+        print(f"  {name:<24}{fmt.format(a):>12}{fmt.format(b):>16}{ratio:>9.3f}")
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=2, help="plans per field for the timing")
@@ -176,16 +185,16 @@ def main() -> int:
             f"{', areas ' + ', '.join(f'{a:.2f}' for a in refused) + ' ha' if refused else ''}); "
             f"medians over the {len(rows['cov'])} planned"
         )
-        print(f"  {'median':<22}{'agriplan':>12}{'boustrophedon':>16}{'ratio':>9}")
-        for name, a, b, fmt in (
-            ("coverage %", 100 * med["cov"], 100 * med["cov_b"], "{:.2f}"),
-            ("overlap % of field", 100 * med["ovl"], 100 * med["ovl_b"], "{:.2f}"),
-            ("non-working m", med["nw"], med["nw_b"], "{:.0f}"),
-            ("area outside m2", med["out"], med["out_b"], "{:.3f}"),
-            ("planning time s", med["t"], med["t_b"], "{:.3f}"),
-        ):
-            ratio = a / b if b else float("nan")
-            print(f"  {name:<22}{fmt.format(a):>12}{fmt.format(b):>16}{ratio:>9.3f}")
+        print_medians(
+            ("agriplan", "boustrophedon"),
+            (
+                ("coverage %", 100 * med["cov"], 100 * med["cov_b"], "{:.2f}"),
+                ("overlap % of field", 100 * med["ovl"], 100 * med["ovl_b"], "{:.2f}"),
+                ("non-working m", med["nw"], med["nw_b"], "{:.0f}"),
+                ("area outside m2", med["out"], med["out_b"], "{:.3f}"),
+                ("planning time s", med["t"], med["t_b"], "{:.3f}"),
+            ),
+        )
         print(
             f"  non-working saving vs baseline: median {100 * np.median(saving):.1f} %, "
             f"min {100 * saving.min():.1f} %; above baseline on {(nw > nwb + 1e-6).sum()} parcels"

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_coverage_single import LPIS, parcels
+from bench_coverage_single import LPIS, parcels, print_medians
 
 PYLONS = 3
 BORDER_GAP_M = 2.0
@@ -104,14 +104,15 @@ def main() -> int:
         f"{len(fields)} parcels, {PYLONS} pylons 1-5 m across in each (seed {args.seed}), "
         "width 3 m, R 5 m, forward only, no deadlines"
     )
-    print(f"  {'median':<24}{'with pylons':>12}{'without':>10}{'ratio':>8}")
-    for name, a, b, fmt in (
-        ("coverage % of workable", 100 * med["cov"], 100 * med["cov_b"], "{:.2f}"),
-        ("overlap % of workable", 100 * med["ovl"], 100 * med["ovl_b"], "{:.2f}"),
-        ("non-working m", med["nw"], med["nw_b"], "{:.0f}"),
-        ("planning time s", med["t"], med["t_b"], "{:.3f}"),
-    ):
-        print(f"  {name:<24}{fmt.format(a):>12}{fmt.format(b):>10}{a / b if b else 0:>8.3f}")
+    print_medians(
+        ("with pylons", "without"),
+        (
+            ("coverage % of workable", 100 * med["cov"], 100 * med["cov_b"], "{:.2f}"),
+            ("overlap % of workable", 100 * med["ovl"], 100 * med["ovl_b"], "{:.2f}"),
+            ("non-working m", med["nw"], med["nw_b"], "{:.0f}"),
+            ("planning time s", med["t"], med["t_b"], "{:.3f}"),
+        ),
+    )
     added = np.array(rows["added"])
     print(
         f"  unworked ground each pylon adds beyond its footprint: median {np.median(added):.1f} m2,"
