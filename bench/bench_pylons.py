@@ -88,10 +88,10 @@ def main() -> int:
         rows["nw_b"].append(b.nonworking_length_m)
         rows["t"].append(t1 - t0)
         rows["t_b"].append(t2 - t1)
+        # the footprints are neither workable with pylons nor unworked without them
         unworked = area - m.covered_area_m2
         unworked_b = area_b - b.covered_area_m2
-        footprint = sum(o.area for o in obstacles)
-        rows["added"].append((unworked - (unworked_b - footprint)) / len(obstacles))
+        rows["added"].append((unworked - unworked_b) / len(obstacles))
         bent += sum(s.label == "detour" for s in plan.segments)
         near = [o.buffer(3.0) for o in obstacles]
         cut += sum(
