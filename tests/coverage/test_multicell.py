@@ -154,6 +154,21 @@ def test_bad_inputs_are_refused():
         plan_multicell(Field(box(0, 0, 100, 100)), MACHINE, ways_per_cell=3)
     with pytest.raises(InvalidInputError, match="small_obstacle_m"):
         plan_multicell(Field(box(0, 0, 100, 100)), MACHINE, small_obstacle_m=-1.0)
+    with pytest.raises(InvalidInputError, match="rings_first"):
+        plan_multicell(Field(box(0, 0, 100, 100)), MACHINE, rings_first="yes")
+
+
+def test_rings_first_chooses_which_way_a_field_is_planned_first():
+    # an L-shaped field: concave, so passes round it come first unless told otherwise
+    field = Field(shapely.union_all([box(0, 0, 160, 50), box(0, 0, 50, 120)]))
+    options = CoverageOptions(effort_s=None)
+    ringed = plan_multicell(field, MACHINE, options)
+    assert "cells:rings" in ringed.strategy
+    # headlands round each cell: no pass runs round the whole field
+    straight = plan_multicell(field, MACHINE, options, rings_first=False)
+    assert "cells:rings" not in straight.strategy
+    for plan in (ringed, straight):
+        assert_safe(plan, field, MACHINE)
 
 
 def test_check_plan_measures_a_crossing_and_a_gap():

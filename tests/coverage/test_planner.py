@@ -64,14 +64,29 @@ def _sliver(poly: Polygon) -> bool:
 
 @pytest.mark.xfail(
     strict=True,
-    reason="known limitation: a strip 450 m long tapering from 29 to 14 m is worked along its "
-    "length, and at its narrow end (little wider than a forward turn, 2R + w = 13 m) the "
-    "turns leave about 250 m2 unworked (coverage 0.973)",
+    reason="known limitation: a strip 450 m long tapering from 29 to 14 m gets headland passes "
+    "round it and its inside in cells; at its ends the passes turn on arcs of radius R, and "
+    "the tips beyond the outer arcs and the crescents between nested arcs leave about 80 m2 "
+    "unworked (coverage 0.992)",
 )
 def test_tapering_sliver_is_covered() -> None:
     poly = _convex(902, 0.0)  # 450 m long, 14-29 m wide
     assert _sliver(poly) and _obtuse_enough(poly)
     assert_covers(plan_coverage(Field(poly), MACHINE), ratio=0.995)
+
+
+def test_a_tapering_sliver_gets_passes_round_it_when_its_cell_falls_short() -> None:
+    # its one-cell plan leaves the narrow end out of the W-area; cut into cells with headlands
+    # round each, the cells' meeting ends left about 240 m2 unworked (coverage 0.974) and the
+    # route kept four sharp corners
+    poly = _convex(902, 0.0)
+    plan = plan_coverage(Field(poly), MACHINE)
+    assert "cells:rings" in plan.strategy
+    assert_covers(plan, ratio=0.99)
+    for a, b in zip(plan.segments, plan.segments[1:], strict=False):
+        assert math.dist(a.geometry.coords[-1], b.geometry.coords[0]) < 1e-6
+    # one place at the narrow end where the machine stops to turn (no arc of radius R fits)
+    assert len(sharp_corners(list(plan.segments), MACHINE.turn_radius_m)) <= 1
 
 
 @settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])

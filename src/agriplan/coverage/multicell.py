@@ -700,6 +700,7 @@ def plan_multicell(
     *,
     small_obstacle_m: float | None = None,
     ways_per_cell: int = 2,
+    rings_first: bool | None = None,
 ) -> CoveragePlan:
     """Plan the coverage of any field: obstacles, non-convex shapes, many cells, one route.
 
@@ -717,6 +718,11 @@ def plan_multicell(
         being cut out; default ``2 * width``. 0 cuts every obstacle out.
     ways_per_cell : int
         1 or 2: how many ways of working each cell the route chooses from.
+    rings_first : bool, optional
+        Plan first with headland passes round the whole field and its inside cut into cells
+        (True), or with headlands round every cell (False); the other way follows when the
+        first covers too little and time allows. Default: rings first for a field with large
+        obstacles or one well short of its convex hull (:data:`RINGS_SOLIDITY`).
 
     The planning time aimed at is ``options.effort_s``: fall-backs (re-planning badly covered
     cells, second ways, plans with fewer sharp corners) start only within its first
@@ -752,6 +758,8 @@ def plan_multicell(
     field, machine, options = checked_inputs(field, machine, options)
     if ways_per_cell not in (1, 2):
         raise InvalidInputError(f"ways_per_cell must be 1 or 2, got {ways_per_cell!r}")
+    if rings_first is not None and not isinstance(rings_first, bool):
+        raise InvalidInputError(f"rings_first must be true, false or None, got {rings_first!r}")
     effort_s = math.inf if options.effort_s is None else options.effort_s
     w, r = machine.width_m, machine.turn_radius_m
     small_limit = (
@@ -806,7 +814,10 @@ def plan_multicell(
     # headlands round every cell lose most, at the corners they round: it gets passes round
     # the field and its obstacles first
     ways = [straight, ringed]
-    if large or region_poly.area < RINGS_SOLIDITY * region_poly.convex_hull.area:
+    if rings_first is None:
+        hull = region_poly.convex_hull.area
+        rings_first = bool(large) or region_poly.area < RINGS_SOLIDITY * hull
+    if rings_first:
         ways.reverse()
     judge = _Judge(workable, machine, options)
     candidates = [ways[0]()]

@@ -181,11 +181,13 @@ def _planned_in_cells(
     field: Field, machine: Machine, options: CoverageOptions, coverage: float, elapsed: float
 ) -> CoveragePlan | None:
     """The field planned by the multi-cell planner in the time left, when that covers
-    :data:`COVERAGE_GAIN` more than ``coverage``; None otherwise."""
+    :data:`COVERAGE_GAIN` more than ``coverage``; None otherwise. Its headland passes round
+    the whole field come first: the cell's own passes worked, the parts of its W-area that its
+    tracks leave out are what it lacked."""
     from agriplan.coverage.multicell import plan_multicell
 
     try:
-        plan = plan_multicell(field, machine, _effort_left(options, elapsed))
+        plan = plan_multicell(field, machine, _effort_left(options, elapsed), rings_first=True)
     except AgriplanError:
         return None
     return plan if plan.metrics.coverage_ratio > coverage + COVERAGE_GAIN else None
