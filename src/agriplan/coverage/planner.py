@@ -3,7 +3,8 @@
 A field without obstacles that every track crosses in one piece is one cell and goes to
 :func:`agriplan.coverage.cell_plan.plan_cell`; any other field goes to
 :func:`agriplan.coverage.multicell.plan_multicell`, which cuts it into cells. A one-cell plan
-whose manoeuvres leave the field, or that leaves a part of it out, is planned in cells too.
+whose manoeuvres leave the field, or that leaves a part of it out, is planned in cells too
+(for a part left out, with headland passes round the whole field first).
 """
 
 from __future__ import annotations
