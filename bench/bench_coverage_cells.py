@@ -5,7 +5,8 @@ Plans each LPIS parcel of ``../shared/data/fields/lpis/*_epsg*.geojson`` of at l
 :func:`agriplan.coverage.planner.plan_coverage`, width 3 m, turning radius 5 m, and prints per
 group (single cell, non-convex, with holes) the medians and worst cases of coverage of the
 workable area (beside the bound of :mod:`agriplan.coverage.bounds`: the most any plan can
-work), overlap, non-working length, cells and planning time, and the failures. A parcel
+work), overlap, non-working length, cells and planning time, the failures, and the work the routes
+give up to stay drivable (``given_up_m``, as ground one width wide). A parcel
 ending in an :class:`InfeasiblePlanError` that says no drivable plan exists is listed apart; any
 other error (an unsafe plan refused included) is a failure, and so is a returned plan that fails
 :func:`agriplan.coverage.check.check_plan` (``unsafe``: the single-cell path of
@@ -146,6 +147,8 @@ def _plan_one(
         cells=getattr(m, "n_cells", len(plan.cells)),
         sharp=getattr(m, "sharp_corners", 0),
         skipped=getattr(m, "skipped_area_m2", 0.0),
+        given_up=getattr(m, "given_up_m", 0.0) * machine.width_m,
+        area=m.field_area_m2,
         time=statistics.median(times),
     )
     return rec
@@ -261,6 +264,18 @@ def main() -> int:
     print(
         f"parcels with a part left unplanned (no room for a track, or behind a neck narrower "
         f"than the implement): {len(left)}, at most {max(left, default=0):.0f} m2"
+    )
+    given = sorted(
+        (float(r["given_up"]) / float(r["area"]), r["name"])  # type: ignore[arg-type]
+        for r in ok
+        if float(r["given_up"]) > 0.0  # type: ignore[arg-type]
+    )
+    total = sum(float(r["given_up"]) for r in ok) / sum(float(r["area"]) for r in ok)  # type: ignore[arg-type]
+    most = ", ".join(f"{100 * g:.1f} % ({n})" for g, n in given[-3:][::-1])
+    print(
+        f"work given up to keep the route drivable (tracks into corners too tight to turn "
+        f"out of), as ground a width wide: {100 * total:.2f} % of the area planned, on "
+        f"{len(given)} parcels, most {most}"
     )
     below = [r for r in ok if float(r["coverage"]) < 0.99]  # type: ignore[arg-type]
     capped = [r for r in ok if float(r["bound"]) < 0.99]  # type: ignore[arg-type]

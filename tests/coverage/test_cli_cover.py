@@ -263,6 +263,25 @@ def test_cover_warns_of_a_part_it_leaves_out(tmp_path) -> None:
     assert "neck narrower than the 3 m implement" in text
 
 
+def test_cover_warns_of_work_given_up_in_a_dead_end(tmp_path) -> None:
+    import geopandas as gpd
+    from shapely.geometry import box
+
+    # a 6 m corridor 40 m long off the field: too narrow for a forward turn of R 5 m
+    x, y = 500_000, 6_000_000
+    field = box(x, y, x + 60, y + 40).union(box(x + 60, y + 17, x + 100, y + 23))
+    path = tmp_path / "corridor.geojson"
+    gpd.GeoDataFrame({"id": [1]}, geometry=[field], crs=32632).to_file(path)
+    res = runner.invoke(
+        app, ["cover", str(path), "--width", "3", "--turn-radius", "5", "--reproducible"]
+    )
+    assert res.exit_code == 0, res.output
+    text = " ".join(res.output.split())
+    given = int(text.split(" m of the cells' work given up")[0].split()[-1])
+    assert 30 <= given <= 45  # about the corridor's 40 m track
+    assert "corner too tight to turn out of" in text
+
+
 def test_cover_reproducible_gives_the_same_waypoints_twice(tmp_path) -> None:
     import geopandas as gpd
     import shapely

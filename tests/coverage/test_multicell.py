@@ -142,6 +142,23 @@ def test_a_part_behind_a_neck_narrower_than_the_implement_is_left_out_and_report
     assert swept.intersection(main).area >= 0.97 * main.area
 
 
+def test_work_given_up_in_a_dead_end_is_reported_and_left_unworked():
+    # a 6 m corridor 40 m long off a 60 m x 40 m field: a forward-only machine of R 5 m
+    # cannot turn in it, so the route gives up its tracks rather than turn on the spot
+    corridor = box(60, 17, 100, 23)
+    field = Field(box(0, 0, 60, 40).union(corridor))
+    plan = plan_multicell(field, MACHINE, CoverageOptions(effort_s=None))
+    m = plan.metrics
+    assert isinstance(m, MulticellMetrics)
+    assert m.sharp_corners == 0
+    assert m.given_up_m > 0.0
+    # what is given up is ground left unworked in the corridor: a track's length per width
+    in_corridor = sum(part.intersection(corridor).area for part in plan.unworked)
+    assert in_corridor == pytest.approx(m.given_up_m * MACHINE.width_m, rel=0.15)
+    # a field with room to turn everywhere gives nothing up
+    assert _rectangle_with_obstacle()[1].metrics.given_up_m == 0.0
+
+
 def test_a_field_of_two_halves_joined_by_a_neck_is_infeasible_with_advice():
     with pytest.raises(InfeasiblePlanError, match=r"cannot be reached.*separate fields"):
         plan_multicell(_behind_a_neck(box(110, 0, 210, 60)), MACHINE)

@@ -193,6 +193,11 @@ def _warnings(row: BatchRow) -> list[str]:
             f"{m['skipped_area_m2']:.0f} m² left unplanned (no room for a track, or behind a "
             "neck narrower than the implement)"
         )
+    if m.get("given_up_m", 0.0) >= 1.0:
+        out.append(
+            f"{m['given_up_m']:.0f} m of work given up to keep the route drivable (tracks into "
+            "corners too tight to turn out of)"
+        )
     return out
 
 

@@ -255,6 +255,13 @@ def cover(
             f"track, or cut off by a neck narrower than the {machine.width_m:g} m implement "
             "(plan such a part as its own field)"
         )
+    given_up = getattr(m, "given_up_m", 0.0)
+    if given_up >= 1.0:
+        con.print(
+            f"  [yellow]warning[/]: {given_up:.0f} m of the cells' work given up to keep the "
+            "route drivable, where a track led into a corner too tight to turn out of "
+            "(kind unworked in the GeoJSON)"
+        )
     crs = field.source_crs.to_string() if field.source_crs is not None else "local metres"
     if output is not None:
         con.print(f"  wrote {output} ({crs})")

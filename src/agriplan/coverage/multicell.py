@@ -152,6 +152,9 @@ class MulticellMetrics(CoverageMetrics):
         narrower than the implement, left unplanned, m².
     repaired_manoeuvres : int
         Manoeuvres of the cell plans that left the workable area, replaced by safe transits.
+    given_up_m : float
+        Work the cell plans had that the route gives up to stay drivable (tool lifted earlier
+        or lowered later, or tracks into a dead end too narrow to turn in left out), metres.
     """
 
     n_cells: int = 0
@@ -160,6 +163,7 @@ class MulticellMetrics(CoverageMetrics):
     small_obstacles: int = 0
     skipped_area_m2: float = 0.0
     repaired_manoeuvres: int = 0
+    given_up_m: float = 0.0
 
 
 def _fixed_angle(field: Field, options: CoverageOptions) -> float | None:
@@ -850,7 +854,9 @@ def plan_multicell(
     skipped = float(counts.get("skipped", 0.0))
     mending = mending_budget(t0 + MENDING_SHARE * effort_s)
     free_ends = (options.entry is None, options.exit is None)
+    planned_work = _work_length(segments)
     segments = make_drivable(segments, tg, machine, step, budget_s=mending, free_ends=free_ends)
+    given_up = max(0.0, planned_work - _work_length(segments))
     if options.mop_up or (options.mop_up is None and len(chosen) > 1):
         segments = mop_up(
             segments,
@@ -883,6 +889,7 @@ def plan_multicell(
         small_obstacles=len(small),
         skipped_area_m2=skipped,
         repaired_manoeuvres=repaired,
+        given_up_m=given_up,
     )
     return CoveragePlan(
         field=field,
@@ -901,3 +908,7 @@ def plan_multicell(
 
 def _length(segments: Sequence[Segment]) -> float:
     return float(sum(s.length_m for s in segments))
+
+
+def _work_length(segments: Sequence[Segment]) -> float:
+    return float(sum(s.length_m for s in segments if s.kind is SegmentKind.WORK))
