@@ -42,7 +42,9 @@ def assert_safe(plan, field, machine):
         inner = obstacle.buffer(-1e-6)
         assert sum(line.intersection(inner).length for line in lines) < 1e-6
     half = machine.width_m / 2
-    swept = shapely.union_all([line.buffer(half, cap_style="flat") for line in lines])
+    # a flat-ended strip along an arc tighter than half the width folds over itself
+    strips = [shapely.make_valid(line.buffer(half, cap_style="flat")) for line in lines]
+    swept = shapely.union_all(strips)
     assert swept.difference(field.boundary).area <= 0.5 * max(field.area_ha, 1.0)
 
 
@@ -263,6 +265,41 @@ def test_random_fields_with_holes_plan_safely_or_say_why_not(field):
     # round the field and the obstacles (sampled fields like these: median 0.992, lowest
     # 0.966 of 60), so a lower bound with room is held here
     assert plan.metrics.coverage_ratio > 0.95
+
+
+@settings(
+    max_examples=3,
+    deadline=None,
+    derandomize=True,
+    phases=[Phase.explicit, Phase.reuse, Phase.generate],
+    suppress_health_check=[HealthCheck.too_slow],
+)
+@given(
+    fields(),
+    st.sampled_from(
+        [
+            Machine(width_m=12.0, turn_radius_m=6.0),
+            Machine(width_m=6.0, turn_radius_m=4.0),
+            Machine(width_m=3.0, turn_radius_m=5.0, can_reverse=True),
+        ]
+    ),
+)
+def test_random_fields_with_holes_plan_safely_for_other_machines(field, machine):
+    # wider implements than turning circles, and a machine that reverses
+    try:
+        plan = plan_multicell(field, machine)
+    except InfeasiblePlanError as err:
+        assert "UnsafePlan" not in type(err).__name__
+        assert any(w in str(err) for w in ("radius", "separate", "narrower", "headland"))
+        return
+    assert_safe(plan, field, machine)
+    assert plan.metrics.obstacle_path_m == 0.0
+    if machine.can_reverse:
+        # corners worked square: the 0.99 holds (sampled: 0.994-0.999 of 12)
+        assert plan.metrics.coverage_ratio >= 0.99
+    else:
+        # the tips and crescents at the corners grow with R + w/2 (sampled: lowest 0.948)
+        assert plan.metrics.coverage_ratio > 0.93
 
 
 def test_lpis_parcels_with_holes_plan_without_error(shared_data):
