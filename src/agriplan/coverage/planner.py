@@ -182,9 +182,9 @@ def _planned_in_cells(
     field: Field, machine: Machine, options: CoverageOptions, coverage: float, elapsed: float
 ) -> CoveragePlan | None:
     """The field planned by the multi-cell planner in the time left, when that covers
-    :data:`COVERAGE_GAIN` more than ``coverage``; None otherwise. Its headland passes round
-    the whole field come first: the cell's own passes worked, the parts of its W-area that its
-    tracks leave out are what it lacked."""
+    :data:`COVERAGE_GAIN` more than ``coverage``; None otherwise. Passes round the whole field
+    come first: they are the cell's own headland, and the parts of its W-area that its tracks
+    left out become cells inside them."""
     from agriplan.coverage.multicell import plan_multicell
 
     try:
