@@ -273,8 +273,8 @@ def main() -> int:
     total = sum(float(r["given_up"]) for r in ok) / sum(float(r["area"]) for r in ok)  # type: ignore[arg-type]
     most = ", ".join(f"{100 * g:.1f} % ({n})" for g, n in given[-3:][::-1])
     print(
-        f"work given up to keep the route drivable (tracks into corners too tight to turn "
-        f"out of), as ground a width wide: {100 * total:.2f} % of the area planned, on "
+        f"work given up to keep the route drivable (tracks into dead ends too narrow to turn "
+        f"in), as ground a width wide: {100 * total:.2f} % of the area planned, on "
         f"{len(given)} parcels, most {most}"
     )
     below = [r for r in ok if float(r["coverage"]) < 0.99]  # type: ignore[arg-type]

@@ -279,7 +279,8 @@ def test_cover_warns_of_work_given_up_in_a_dead_end(tmp_path) -> None:
     text = " ".join(res.output.split())
     given = int(text.split(" m of the cells' work given up")[0].split()[-1])
     assert 30 <= given <= 45  # about the corridor's 40 m track
-    assert "corner too tight to turn out of" in text
+    assert "a dead end too narrow to turn in" in text
+    assert "--reverse lets the machine back out of it" in text
 
 
 def test_cover_reproducible_gives_the_same_waypoints_twice(tmp_path) -> None:

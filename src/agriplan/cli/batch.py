@@ -196,7 +196,7 @@ def _warnings(row: BatchRow) -> list[str]:
     if m.get("given_up_m", 0.0) >= 1.0:
         out.append(
             f"{m['given_up_m']:.0f} m of work given up to keep the route drivable (tracks into "
-            "corners too tight to turn out of)"
+            "a dead end too narrow to turn in)"
         )
     return out
 

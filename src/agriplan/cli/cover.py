@@ -257,10 +257,11 @@ def cover(
         )
     given_up = getattr(m, "given_up_m", 0.0)
     if given_up >= 1.0:
+        remedy = "" if machine.can_reverse else "; --reverse lets the machine back out of it"
         con.print(
             f"  [yellow]warning[/]: {given_up:.0f} m of the cells' work given up to keep the "
-            "route drivable, where a track led into a corner too tight to turn out of "
-            "(kind unworked in the GeoJSON)"
+            "route drivable, where tracks led into a dead end too narrow to turn in (kind "
+            f"unworked in the GeoJSON){remedy}"
         )
     crs = field.source_crs.to_string() if field.source_crs is not None else "local metres"
     if output is not None:
