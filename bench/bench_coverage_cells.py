@@ -283,13 +283,15 @@ def main() -> int:
         f"\nparcels below 99 % coverage: {len(below)} of {len(ok)} planned; on {len(capped)} of "
         f"them no plan can reach 99 % (bound: what the implement's width reaches inside the "
         f"field, less the corner tips a forward-only machine cannot reach; layout: what the "
-        f"plan's own headlands and working areas cover). The ten lowest:"
+        f"plan's own headlands and working areas cover; given up: the work the route gives up "
+        f"to stay drivable). The ten lowest:"
     )
     for r in sorted(below, key=lambda r: float(r["coverage"]))[:10]:  # type: ignore[arg-type]
         print(
             f"  {r['name']:<28} {r['group']:<12} {100 * float(r['coverage']):6.2f} %  "  # type: ignore[arg-type]
             f"(bound {100 * float(r['bound']):6.2f} %, "  # type: ignore[arg-type]
-            f"layout {100 * float(r['layout']):6.2f} %)  "  # type: ignore[arg-type]
+            f"layout {100 * float(r['layout']):6.2f} %, "  # type: ignore[arg-type]
+            f"given up {100 * float(r['given_up']) / float(r['area']):4.1f} %)  "  # type: ignore[arg-type]
             f"{r['cells']} cells  {float(r['time']):.2f} s"  # type: ignore[arg-type]
         )
     print("the five slowest:")
