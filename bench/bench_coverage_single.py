@@ -11,7 +11,8 @@ boundary) is counted apart and left out of the medians; the baseline may sweep o
 bound of :mod:`agriplan.coverage.bounds` (the most any plan can work with that machine) and,
 for a forward-only machine, the share the plan's own headland passes and W-area can work (at
 a convex corner each pass turns on its own arc of radius R, and the arcs of nested passes
-leave a crescent between them that neither pass works).
+leave a crescent between them that neither pass works), and how much of the unworked ground
+lies within 2 (R + w) of a convex corner of the boundary.
 
 ``--end-overlap S`` plans both with that share of an oblique track end over the headland;
 ``--mop-up`` adds mop-up passes to agriplan's plan (``mop_up=True``).
@@ -57,6 +58,27 @@ def longest_edge(f) -> int:
     return int(np.argmax(d))
 
 
+CORNER_TURN_RAD = np.radians(20.0)
+"""A boundary vertex turning by more than this (towards the inside) is a convex corner."""
+
+
+def unworked_at_corners(plan) -> tuple[float, float]:
+    """The plan's unworked ground (m²) and the part of it within 2 (R + w) of a convex corner
+    of the field's boundary: where the tips and crescents of rounded passes lie."""
+    import shapely
+    from shapely.geometry import MultiPoint
+
+    m = plan.machine
+    ring = shapely.orient_polygons(plan.field.boundary).exterior
+    xy = np.asarray(ring.coords)[:-1]
+    u, v = xy - np.roll(xy, 1, axis=0), np.roll(xy, -1, axis=0) - xy
+    turn = np.arctan2(u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0], (u * v).sum(axis=1))
+    corners = MultiPoint(xy[turn > CORNER_TURN_RAD])
+    near = corners.buffer(2.0 * (m.turn_radius_m + m.width_m))
+    unworked = shapely.union_all(list(plan.unworked))
+    return float(unworked.area), float(unworked.intersection(near).area)
+
+
 def run(
     fields, machine, repeats: int, end_overlap: float = 1.0, mop_up: bool | None = None
 ) -> dict[str, list[float]]:
@@ -81,6 +103,8 @@ def run(
             "out",
             "out_b",
             "cells",
+            "unworked",
+            "at_corners",
         )
     }
     for f in fields:
@@ -121,6 +145,9 @@ def run(
         rows["t"].append(statistics.median(times))
         rows["t_b"].append(tb)
         rows["cells"].append(len(plan.cells))
+        unworked, at_corners = unworked_at_corners(plan)
+        rows["unworked"].append(unworked)
+        rows["at_corners"].append(at_corners)
     return rows
 
 
@@ -218,6 +245,11 @@ def main() -> int:
             f"that nested turns of radius R leave between passes): median "
             f"{100 * np.median(layout):.2f} %; coverage / layout median "
             f"{np.median(np.array(rows['cov']) / layout):.4f}"
+        )
+        share = sum(rows["at_corners"]) / max(sum(rows["unworked"]), 1e-9)
+        print(
+            f"  unworked ground: median {np.median(rows['unworked']):.0f} m2 a field, "
+            f"{100 * share:.0f} % of all of it within 2 (R + w) of a convex corner"
         )
     return 0
 
