@@ -245,6 +245,17 @@ def fields(draw):
     return Field(outer, obstacles=tuple(holes))
 
 
+def _planned_or_refused_with_advice(field, machine):
+    """The field's plan, or None when the planner refused it saying what would make it
+    plannable (never as an unsafe plan)."""
+    try:
+        return plan_multicell(field, machine)
+    except InfeasiblePlanError as err:
+        assert "UnsafePlan" not in type(err).__name__
+        assert any(w in str(err) for w in ("radius", "separate", "narrower", "headland"))
+        return None
+
+
 @settings(
     max_examples=4,
     deadline=None,
@@ -254,11 +265,8 @@ def fields(draw):
 )
 @given(fields())
 def test_random_fields_with_holes_plan_safely_or_say_why_not(field):
-    try:
-        plan = plan_multicell(field, MACHINE)
-    except InfeasiblePlanError as err:
-        assert "UnsafePlan" not in type(err).__name__
-        assert any(w in str(err) for w in ("radius", "separate", "narrower", "headland"))
+    plan = _planned_or_refused_with_advice(field, MACHINE)
+    if plan is None:
         return
     assert_safe(plan, field, MACHINE)
     # the issue asks 0.99; a forward-only machine leaves the rounded corners of the passes
@@ -286,11 +294,8 @@ def test_random_fields_with_holes_plan_safely_or_say_why_not(field):
 )
 def test_random_fields_with_holes_plan_safely_for_other_machines(field, machine):
     # wider implements than turning circles, and a machine that reverses
-    try:
-        plan = plan_multicell(field, machine)
-    except InfeasiblePlanError as err:
-        assert "UnsafePlan" not in type(err).__name__
-        assert any(w in str(err) for w in ("radius", "separate", "narrower", "headland"))
+    plan = _planned_or_refused_with_advice(field, machine)
+    if plan is None:
         return
     assert_safe(plan, field, machine)
     assert plan.metrics.obstacle_path_m == 0.0
